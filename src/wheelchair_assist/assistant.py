@@ -1,0 +1,458 @@
+"""The framework: joystick, pose and scene in, blended velocity out (paper Fig. 2), with DESIGN 11's
+safety rules always on.
+
+Two entry points, so that a robot can run them at two rates:
+
+- :meth:`Assistant.plan` (slow, e.g. 5-10 Hz): short-term goal (intention) and the local plan;
+- :meth:`Assistant.control` (fast, e.g. 20-50 Hz): input checks, ``d_A``, tracking of the newest plan,
+  the blend and the limits. It never waits for the planner.
+
+:meth:`Assistant.step` runs both, planning when the planner period has elapsed.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import AssistantConfig
+from .control import KanayamaTracker, axes_to_command, joystick_direction, read_axes
+from .danger import danger_distance_from_config
+from .geometry import FloatArray, TimedPath
+from .intention import IntentionEstimate, IntentionEstimator
+from .planning import Planner, PlanRequest, PlanResult, PlanStatus, Scene
+from .sharing import assistance_gains, blend, clip_command
+from .social import Group, Person, SocialScene
+
+
+class Flag(enum.Enum):
+    """What the assistant noticed in a step. Stop flags force the command to zero (within the braking
+    limits); the others are reports."""
+
+    JOYSTICK_AT_REST = "joystick_at_rest"
+    INVALID_JOYSTICK = "invalid_joystick"
+    JOYSTICK_CLIPPED = "joystick_clipped"
+    STALE_JOYSTICK = "stale_joystick"
+    STALE_SCAN = "stale_scan"
+    STALE_POSE = "stale_pose"
+    INVALID_POSE = "invalid_pose"
+    INVALID_POINTS = "invalid_points"
+    INVALID_PEOPLE = "invalid_people"
+    NO_GOAL = "no_goal"
+    NO_PLAN = "no_plan"
+    PLAN_EXPIRED = "plan_expired"
+    PLANNER_FAILED = "planner_failed"
+    KEPT_LAST_PATH = "kept_last_path"
+    PATH_UNSAFE = "path_unsafe"
+    OUTPUT_CLIPPED = "output_clipped"
+
+
+STOP_FLAGS = frozenset(
+    {
+        Flag.JOYSTICK_AT_REST,
+        Flag.INVALID_JOYSTICK,
+        Flag.STALE_JOYSTICK,
+        Flag.STALE_SCAN,
+        Flag.STALE_POSE,
+        Flag.INVALID_POSE,
+    }
+)
+# The order in which a stop is explained when several hold.
+_STOP_ORDER = (
+    Flag.INVALID_POSE,
+    Flag.STALE_POSE,
+    Flag.STALE_SCAN,
+    Flag.STALE_JOYSTICK,
+    Flag.INVALID_JOYSTICK,
+    Flag.JOYSTICK_AT_REST,
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """One step's inputs, in the world frame, at time ``t`` (s).
+
+    ``joystick = (jx, jy)`` raw axes; ``points (N, 2)`` obstacle points (a scan already in the world);
+    ``segments (M, 4)`` map walls; ``preset_goals (n, 3)``. A ``*_stamp`` is when that input was
+    measured (default: ``t``); inputs older than their timeout stop the chair. ``velocity`` is the
+    measured ``(v, omega)``, used only by the planner (default: the last command).
+    """
+
+    t: float
+    pose: FloatArray
+    joystick: tuple[float, float]
+    points: FloatArray | None = None
+    segments: FloatArray | None = None
+    people: Sequence[Person] = ()
+    groups: Sequence[Group] = ()
+    preset_goals: FloatArray | None = None
+    velocity: tuple[float, float] | None = None
+    joystick_stamp: float | None = None
+    scan_stamp: float | None = None
+    pose_stamp: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class AssistOutput:
+    """The command and why: velocities in m/s and rad/s, ``d_A`` in m."""
+
+    t: float
+    v: float
+    omega: float
+    v_op: float
+    omega_op: float
+    v_r: float
+    omega_r: float
+    alpha_v: float
+    alpha_omega: float
+    d_A: float
+    goal: FloatArray | None
+    confidence: float
+    path: TimedPath | None
+    flags: frozenset[Flag]
+    stop_reason: Flag | None
+    rejected: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def stopped(self) -> bool:
+        return self.stop_reason is not None
+
+
+@dataclass(frozen=True, eq=False)
+class PlanOutput:
+    """What a planning cycle produced (``result`` is None when no planner ran)."""
+
+    t: float
+    intention: IntentionEstimate
+    result: PlanResult | None
+    flags: frozenset[Flag]
+    scene: Scene
+
+
+def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
+    if points is None:
+        return np.zeros((0, width)), 0
+    arr = np.asarray(points, dtype=float)
+    if arr.size == 0:
+        return np.zeros((0, width)), 0
+    if arr.ndim != 2 or arr.shape[1] != width:
+        try:
+            arr = arr.reshape(-1, width)
+        except ValueError:
+            return np.zeros((0, width)), int(arr.size)
+    ok = np.isfinite(arr).all(axis=1)
+    return arr[ok], int(arr.shape[0] - np.count_nonzero(ok))
+
+
+def _valid_people(people: Sequence[Person]) -> tuple[tuple[Person, ...], int]:
+    """Drop people with non-finite positions; a non-finite heading or velocity is zeroed instead."""
+    kept = []
+    bad = 0
+    for p in people:
+        if not (math.isfinite(p.x) and math.isfinite(p.y)):
+            bad += 1
+            continue
+        if not (math.isfinite(p.theta) and math.isfinite(p.vx) and math.isfinite(p.vy)):
+            bad += 1
+            p = Person(
+                p.x,
+                p.y,
+                p.theta if math.isfinite(p.theta) else 0.0,
+                p.vx if math.isfinite(p.vx) else 0.0,
+                p.vy if math.isfinite(p.vy) else 0.0,
+                p.id,
+                heading_known=p.heading_known and math.isfinite(p.theta),
+            )
+        kept.append(p)
+    return tuple(kept), bad
+
+
+class Assistant:
+    """Semi-autonomous assistance for one chair.
+
+    ``planner`` is any :class:`~wheelchair_assist.planning.Planner`; without one the assistant tracks
+    nothing and brakes its share (``v_r = 0``). ``rng`` seeds the random short-term goals.
+    """
+
+    def __init__(
+        self,
+        config: AssistantConfig | None = None,
+        planner: Planner | None = None,
+        *,
+        rng: int | np.random.Generator | None = None,
+    ) -> None:
+        self.config = config if config is not None else AssistantConfig()
+        self.planner = planner
+        self.tracker = KanayamaTracker(self.config.tracking)
+        self._rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        self.intention = IntentionEstimator(self.config.intention, self._rng)
+        self._path: TimedPath | None = None
+        self._path_stamp = -math.inf
+        self._last_t: float | None = None
+        self._last_plan_t = -math.inf
+        self._prev = (0.0, 0.0)
+        self._scene = Scene()
+        self._plan_flags: frozenset[Flag] = frozenset()
+        self.rejected: Counter[str] = Counter()
+        self.last_planner_error = ""
+
+    # -- lifecycle ----------------------------------------------------------------------------------
+
+    def reset(self, seed: int | np.random.Generator | None = None) -> None:
+        """Forget the goal, the plan and the last command; reseed the goal draws (and the planner)."""
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.intention.reset(self._rng)
+        if self.planner is not None:
+            self.planner.reset(int(self._rng.integers(2**63)))
+        self._path = None
+        self._path_stamp = -math.inf
+        self._last_t = None
+        self._last_plan_t = -math.inf
+        self._prev = (0.0, 0.0)
+        self._scene = Scene()
+        self._plan_flags = frozenset()
+        self.rejected = Counter()
+
+    @property
+    def path(self) -> TimedPath | None:
+        return self._path
+
+    @property
+    def scene(self) -> Scene:
+        return self._scene
+
+    # -- the two loops ------------------------------------------------------------------------------
+
+    def build_scene(self, obs: Observation) -> tuple[Scene, set[Flag]]:
+        """The checked scene of an observation; rejected inputs are counted and flagged."""
+        flags: set[Flag] = set()
+        points, bad_pts = _valid_points(obs.points, 2)
+        segments, bad_seg = _valid_points(obs.segments, 4)
+        people, bad_people = _valid_people(obs.people)
+        if bad_pts + bad_seg:
+            flags.add(Flag.INVALID_POINTS)
+            self.rejected["points"] += bad_pts + bad_seg
+        groups = tuple(obs.groups)
+        if bad_people:
+            flags.add(Flag.INVALID_PEOPLE)
+            self.rejected["people"] += bad_people
+        if len(people) != len(obs.people):
+            # Indices of group members refer to the unfiltered list: drop groups that lost a member.
+            groups = ()
+        good_groups = []
+        for g in groups:
+            if (
+                all(0 <= i < len(people) for i in g.members)
+                and math.isfinite(g.radius)
+                and all(math.isfinite(c) for c in g.center)
+            ):
+                good_groups.append(g)
+            else:
+                flags.add(Flag.INVALID_PEOPLE)
+                self.rejected["groups"] += 1
+        social = SocialScene(people, tuple(good_groups), self.config.social)
+        return Scene(points, segments, social, obs.t), flags
+
+    def plan(self, obs: Observation, scene: Scene | None = None) -> PlanOutput:
+        """Update the short-term goal and, with a planner and a policy other than ``none``, the plan."""
+        flags: set[Flag] = set()
+        if scene is None:
+            scene, flags = self.build_scene(obs)
+        self._scene = scene
+        pose = np.asarray(obs.pose, dtype=float).reshape(3)
+        reading = read_axes(*obs.joystick, self.config.joystick)
+        phi_star = None if reading.at_rest else float(pose[2] + joystick_direction(reading.jx, reading.jy))
+        if not np.isfinite(pose).all():
+            self._plan_flags = frozenset({Flag.INVALID_POSE})
+            return PlanOutput(obs.t, self.intention.last, None, self._plan_flags, scene)
+        presets, bad = _valid_points(obs.preset_goals, 3)
+        if bad:
+            self.rejected["preset_goals"] += bad
+        estimate = self.intention.update(pose, phi_star, presets)
+        self._last_plan_t = obs.t
+        result: PlanResult | None = None
+        if estimate.goal is None:
+            flags.add(Flag.NO_GOAL)
+        elif self.planner is not None and self.config.sharing.policy != "none":
+            velocity = obs.velocity if obs.velocity is not None else self._prev
+            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene)
+            try:
+                result = self.planner.plan(request)
+            except Exception as exc:  # the control loop must survive any planner fault
+                flags.add(Flag.PLANNER_FAILED)
+                self.rejected["planner_errors"] += 1
+                self.last_planner_error = repr(exc)
+                result = None
+            if result is not None and result.path is not None and result.status is not PlanStatus.FAILED:
+                self._path = result.path
+                self._path_stamp = obs.t
+            else:
+                if result is not None and result.status is PlanStatus.FAILED:
+                    flags.add(Flag.PLANNER_FAILED)
+                if self._path is not None and self._path_safe(self._path, obs.t, scene):
+                    flags.add(Flag.KEPT_LAST_PATH)
+                else:
+                    flags.add(Flag.NO_PLAN)
+                    self._path = None
+        self._plan_flags = frozenset(flags)
+        return PlanOutput(obs.t, estimate, result, self._plan_flags, scene)
+
+    def control(self, obs: Observation, scene: Scene | None = None) -> AssistOutput:
+        """One fast-loop step: the blended, clipped command for ``obs``."""
+        cfg = self.config
+        flags: set[Flag] = set(self._plan_flags - {Flag.INVALID_POINTS, Flag.INVALID_PEOPLE})
+        if scene is None:
+            scene, scene_flags = self.build_scene(obs)
+            flags |= scene_flags
+        t = float(obs.t)
+        dt = (t - self._last_t) if self._last_t is not None else 1.0 / cfg.control_rate_hz
+        if not math.isfinite(dt) or dt <= 0.0:
+            dt = 1.0 / cfg.control_rate_hz
+        self._last_t = t
+
+        reading = read_axes(*obs.joystick, cfg.joystick)
+        if not reading.valid:
+            flags.add(Flag.INVALID_JOYSTICK)
+            self.rejected["joystick"] += 1
+        if reading.clipped:
+            flags.add(Flag.JOYSTICK_CLIPPED)
+        if reading.at_rest:
+            flags.add(Flag.JOYSTICK_AT_REST)
+        safety = cfg.safety
+        for stamp, timeout, flag in (
+            (obs.joystick_stamp, safety.joystick_timeout, Flag.STALE_JOYSTICK),
+            (obs.scan_stamp, safety.scan_timeout, Flag.STALE_SCAN),
+            (obs.pose_stamp, safety.pose_timeout, Flag.STALE_POSE),
+        ):
+            if stamp is not None and (not math.isfinite(stamp) or t - stamp > timeout):
+                flags.add(flag)
+        pose = np.asarray(obs.pose, dtype=float).reshape(3)
+        if not np.isfinite(pose).all():
+            flags.add(Flag.INVALID_POSE)
+            self.rejected["pose"] += 1
+
+        v_op, omega_op = axes_to_command(reading.jx, reading.jy, cfg.chair)
+        if Flag.STALE_JOYSTICK in flags:
+            v_op, omega_op = 0.0, 0.0
+        stop = next((f for f in _STOP_ORDER if f in flags), None)
+        estimate = self.intention.last
+        if stop is not None:
+            clipped = clip_command(0.0, 0.0, *self._prev, dt, cfg.chair)
+            self._prev = (clipped.v, clipped.omega)
+            return AssistOutput(
+                t,
+                clipped.v,
+                clipped.omega,
+                v_op,
+                omega_op,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                math.nan,
+                estimate.goal,
+                estimate.confidence,
+                self._path,
+                frozenset(flags),
+                stop,
+                dict(self.rejected),
+            )
+
+        d_A = danger_distance_from_config(
+            pose,
+            cfg.chair.footprint,
+            cfg.danger,
+            cfg.sharing.d_Amax,
+            points=scene.points,
+            segments=scene.segments,
+            contours=scene.social.contour_array,
+            command=(v_op, omega_op),
+        )
+        v_r, omega_r = 0.0, 0.0
+        path = self._path
+        if path is not None and t > path.end_time + cfg.safety.path_timeout:
+            flags.add(Flag.PLAN_EXPIRED)
+            path = None
+        if path is not None:
+            v_r, omega_r = self.tracker.command(pose, path, t)
+        elif cfg.sharing.policy != "none":
+            flags.add(Flag.NO_PLAN)
+        a_v, a_w = assistance_gains(
+            cfg.sharing.policy, d_A, cfg.sharing.d_Amin, cfg.sharing.d_Amax, estimate.confidence
+        )
+        v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
+        clipped = clip_command(v, w, *self._prev, dt, cfg.chair)
+        if clipped.clipped:
+            flags.add(Flag.OUTPUT_CLIPPED)
+        self._prev = (clipped.v, clipped.omega)
+        return AssistOutput(
+            t,
+            clipped.v,
+            clipped.omega,
+            v_op,
+            omega_op,
+            v_r,
+            omega_r,
+            a_v,
+            a_w,
+            d_A,
+            estimate.goal,
+            estimate.confidence,
+            path,
+            frozenset(flags),
+            None,
+            dict(self.rejected),
+        )
+
+    def step(self, obs: Observation) -> AssistOutput:
+        """Plan if the planner period has elapsed, then control: the single-threaded loop."""
+        scene, flags = self.build_scene(obs)
+        if obs.t - self._last_plan_t >= 1.0 / self.config.planner_rate_hz - 1e-9:
+            self.plan(obs, scene)
+        self._scene = scene
+        out = self.control(obs, scene)
+        if flags:
+            out = _with_flags(out, flags)
+        return out
+
+    # -- helpers ------------------------------------------------------------------------------------
+
+    def _path_safe(self, path: TimedPath, t: float, scene: Scene) -> bool:
+        """Whether the rest of ``path`` after ``t`` is still clear of the newest obstacles and spaces."""
+        if t > path.end_time:
+            return False
+        rest = path.after(t).poses
+        fp = self.config.chair.footprint
+        gap = np.minimum(fp.clearance_points(rest, scene.points), fp.clearance_segments(rest, scene.segments))
+        if scene.social.people or scene.social.groups:
+            gap = np.minimum(gap, fp.clearance_regions(rest, scene.social.contour_array))
+        return bool((gap > 0.0).all())
+
+
+def _with_flags(out: AssistOutput, flags: set[Flag]) -> AssistOutput:
+    return AssistOutput(
+        out.t,
+        out.v,
+        out.omega,
+        out.v_op,
+        out.omega_op,
+        out.v_r,
+        out.omega_r,
+        out.alpha_v,
+        out.alpha_omega,
+        out.d_A,
+        out.goal,
+        out.confidence,
+        out.path,
+        out.flags | frozenset(flags),
+        out.stop_reason,
+        out.rejected,
+    )
+
+
+__all__ = ["STOP_FLAGS", "AssistOutput", "Assistant", "Flag", "Observation", "PlanOutput"]

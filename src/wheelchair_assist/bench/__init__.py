@@ -1,0 +1,24 @@
+"""Benchmarks behind ``wheelchair-assist bench NAME``: ours beside a peer in one run, as ratios.
+
+Peers come from the ``bench`` extra and are imported only here.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from typing import Any
+
+#: name -> (module, one-line description)
+BENCHMARKS: dict[str, tuple[str, str]] = {
+    "step": ("wheelchair_assist.bench.step", "one Assistant control step, 10 people, 683-beam scan"),
+}
+
+
+def get(name: str) -> tuple[Callable[..., dict[str, Any]], Callable[[dict[str, Any]], str]]:
+    """The ``run`` and ``render`` functions of a benchmark."""
+    module = importlib.import_module(BENCHMARKS[name][0])
+    return module.run, module.render
+
+
+__all__ = ["BENCHMARKS", "get"]

@@ -1,0 +1,89 @@
+"""``bench step``: the cost of one :class:`Assistant` control step without planning.
+
+Ten people (two of them a group), a 683-beam scan in a corridor converted to world points, the
+proposed policy with a plan already in place (so the Kanayama tracking and the blend run too).
+There is no peer for this one; the figures are absolute (p50/p99 in microseconds).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..assistant import Assistant, Observation
+from ..config import AssistantConfig
+from ..planning import DirectPlanner
+from ..social import Group, Person
+from .common import machine, percentiles_us, table, time_calls
+
+
+def corridor_scan_points(
+    n_beams: int = 683, fov_deg: float = 240.0, rng: np.random.Generator | None = None
+) -> np.ndarray:
+    """World points of a synthetic scan of a 2.4 m corridor from the origin (noise 1 cm)."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    ang = np.linspace(-math.radians(fov_deg) / 2, math.radians(fov_deg) / 2, n_beams)
+    s = np.sin(ang)
+    with np.errstate(divide="ignore"):
+        r = np.where(s > 0, 1.2 / s, np.where(s < 0, -1.2 / s, np.inf))
+    r = np.minimum(r, 5.6) + rng.normal(0.0, 0.01, n_beams)
+    return np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1)
+
+
+def run(repeats: int = 2000, n_people: int = 10, quick: bool = False) -> dict[str, Any]:
+    if quick:
+        repeats = min(repeats, 200)
+    rng = np.random.default_rng(1)
+    cfg = AssistantConfig()
+    assistant = Assistant(cfg, DirectPlanner(cfg.chair), rng=0)
+    points = corridor_scan_points(rng=rng)
+    people = [
+        Person(float(rng.uniform(1, 8)), float(rng.uniform(-1, 1)), float(rng.uniform(-3, 3)), 0.5, 0.0, id=i)
+        for i in range(n_people)
+    ]
+    groups = [Group.from_members(people, [0, 1], cfg.social.stride)] if n_people >= 2 else []
+    obs0 = Observation(0.0, np.zeros(3), (0.1, 0.8), points=points, people=people, groups=groups)
+    assistant.plan(obs0)
+    t = [0.0]
+
+    def one() -> None:
+        t[0] += 0.01
+        assistant.control(
+            Observation(
+                t[0], np.array([0.01 * t[0], 0.0, 0.0]), (0.1, 0.8), points=points, people=people, groups=groups
+            )
+        )
+
+    samples = time_calls(one, repeats)
+    stats = percentiles_us(samples)
+    report: dict[str, Any] = {
+        "benchmark": "step",
+        "people": n_people,
+        "beams": int(points.shape[0]),
+        "repeats": repeats,
+        **{f"ours_{k}": v for k, v in stats.items()},
+        "peer": None,
+        "ratio": None,
+        "machine": machine(),
+    }
+    return report
+
+
+def render(report: dict[str, Any]) -> str:
+    rows = [
+        (
+            "Assistant.control (ours)",
+            f"{report['ours_p50_us']:.0f}",
+            f"{report['ours_p90_us']:.0f}",
+            f"{report['ours_p99_us']:.0f}",
+        )
+    ]
+    return (
+        f"one control step, {report['people']} people, {report['beams']}-beam scan, "
+        f"{report['repeats']} steps\n" + table(rows, ("", "p50 [us]", "p90 [us]", "p99 [us]"))
+    )
+
+
+__all__ = ["corridor_scan_points", "render", "run"]

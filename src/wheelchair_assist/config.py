@@ -1,0 +1,509 @@
+"""Every parameter of DESIGN.md as frozen dataclasses with the paper's defaults, and their YAML loader.
+
+Values are SI (m, s, rad, m/s, rad/s) unless a name carries another unit (``fov_deg``). Each class
+checks its values in ``__post_init__`` and raises :class:`ConfigError` naming the key. The loader
+(:func:`from_mapping`, :func:`load_config`) reads YAML with ``yaml.safe_load``, rejects unknown keys
+with a "did you mean", and prefixes every message with the file and the dotted key path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, TypeVar, get_args, get_origin
+
+import yaml
+
+from .geometry import Footprint
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A configuration value or key is wrong. ``key`` is the dotted path of the offending key."""
+
+    def __init__(self, message: str, key: str = "") -> None:
+        super().__init__(message)
+        self.key = key
+        self.detail = message
+
+
+# --------------------------------------------------------------------------------------------------
+# checks used by __post_init__
+
+
+def _finite(obj: object, name: str) -> float:
+    value = getattr(obj, name)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(f"{name} must be a finite number, got {value!r}", name)
+    return float(value)
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        if _finite(obj, name) <= 0.0:
+            raise ConfigError(f"{name} must be > 0, got {getattr(obj, name)!r}", name)
+
+
+def _non_negative(obj: object, *names: str) -> None:
+    for name in names:
+        if _finite(obj, name) < 0.0:
+            raise ConfigError(f"{name} must be >= 0, got {getattr(obj, name)!r}", name)
+
+
+def _unit_interval(obj: object, name: str, *, open_low: bool = False, open_high: bool = False) -> None:
+    v = _finite(obj, name)
+    if (v <= 0.0 if open_low else v < 0.0) or (v >= 1.0 if open_high else v > 1.0):
+        lo, hi = ("(" if open_low else "["), (")" if open_high else "]")
+        raise ConfigError(f"{name} must be in {lo}0, 1{hi}, got {v!r}", name)
+
+
+def _choice(obj: object, name: str, allowed: tuple[str, ...]) -> None:
+    value = getattr(obj, name)
+    if value not in allowed:
+        hint = difflib.get_close_matches(str(value), allowed, n=1)
+        extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+        raise ConfigError(f"{name} must be one of {', '.join(allowed)}; got {value!r}{extra}", name)
+
+
+def _positive_int(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ConfigError(f"{name} must be a whole number >= 1, got {value!r}", name)
+
+
+# --------------------------------------------------------------------------------------------------
+# the parameters
+
+
+@dataclass(frozen=True)
+class ChairConfig:
+    """The chair: footprint and velocity/acceleration limits.
+
+    ``a_max``/``alpha_max`` bound how fast speed may grow; ``a_brake``/``alpha_brake`` how fast it may
+    shrink (braking, including the stops of the safety rules). ``v_min`` < 0 allows reversing.
+    """
+
+    footprint_radius: float = 0.45
+    footprint_polygon: tuple[tuple[float, float], ...] | None = None
+    v_max: float = 1.0
+    v_min: float = -0.3
+    omega_max: float = 1.0
+    a_max: float = 1.0
+    a_brake: float = 1.5
+    alpha_max: float = 1.5
+    alpha_brake: float = 3.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "footprint_radius", "v_max", "omega_max", "a_max", "a_brake", "alpha_max", "alpha_brake")
+        if _finite(self, "v_min") > 0.0:
+            raise ConfigError(f"v_min must be <= 0 (reverse speed limit), got {self.v_min!r}", "v_min")
+        if self.footprint_polygon is not None:
+            try:
+                Footprint(self.footprint_radius, self.footprint_polygon)
+            except ValueError as exc:
+                raise ConfigError(str(exc), "footprint_polygon") from None
+
+    @property
+    def footprint(self) -> Footprint:
+        return Footprint(self.footprint_radius, self.footprint_polygon)
+
+
+@dataclass(frozen=True)
+class JoystickConfig:
+    """Joystick axes to velocity. ``dead_zone`` is a radius in axis units (fraction of full deflection)."""
+
+    dead_zone: float = 0.05
+
+    def __post_init__(self) -> None:
+        v = _finite(self, "dead_zone")
+        if not 0.0 <= v < 1.0:
+            raise ConfigError(f"dead_zone must be in [0, 1), got {v!r}", "dead_zone")
+
+
+@dataclass(frozen=True)
+class SocialConfig:
+    """Personal and interaction spaces (DESIGN 3)."""
+
+    sigma_front: float = 0.9
+    sigma_rear: float = 0.5
+    sigma_side: float = 0.6
+    stride: float = 0.6
+    tau_s: float = 0.5
+    contour_points: int = 72
+
+    def __post_init__(self) -> None:
+        _positive(self, "sigma_front", "sigma_rear", "sigma_side", "stride")
+        _unit_interval(self, "tau_s", open_low=True, open_high=True)
+        _positive_int(self, "contour_points")
+        if self.contour_points < 8:
+            raise ConfigError(f"contour_points must be >= 8, got {self.contour_points}", "contour_points")
+
+
+DangerMode = Literal["euclidean", "forward", "user_path"]
+
+
+@dataclass(frozen=True)
+class DangerConfig:
+    """Distance to danger ``d_A`` (DESIGN 4). ``user_path_step`` is the arc-length resolution (m)."""
+
+    mode: DangerMode = "euclidean"
+    user_path_step: float = 0.05
+
+    def __post_init__(self) -> None:
+        _choice(self, "mode", ("euclidean", "forward", "user_path"))
+        _positive(self, "user_path_step")
+
+
+PriorKind = Literal["linear", "inverse"]
+
+
+@dataclass(frozen=True)
+class IntentionConfig:
+    """Short-term goal estimation (DESIGN 5).
+
+    ``prior = "linear"`` is the paper's simulation prior ``max(0, 1 - d / prior_range)``; ``"inverse"``
+    is eq. 6, ``1 / d``. ``delta`` is the random goal's prior.
+    """
+
+    r_min: float = 1.5
+    r_max: float = 3.5
+    phi_r: float = 0.18
+    prior: PriorKind = "linear"
+    prior_range: float = 3.0
+    delta: float = 0.05
+    d_min: float = 0.5
+    d_max: float = 3.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max")
+        if self.r_min >= self.r_max:
+            raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")
+        if self.phi_r > math.pi:
+            raise ConfigError(f"phi_r is a half-angle in rad, at most pi, got {self.phi_r}", "phi_r")
+        _choice(self, "prior", ("linear", "inverse"))
+        _unit_interval(self, "delta", open_low=True)
+        if self.d_min >= self.d_max:
+            raise ConfigError(f"d_min ({self.d_min}) must be < d_max ({self.d_max})", "d_min")
+
+
+@dataclass(frozen=True)
+class TrackingConfig:
+    """Kanayama gains (DESIGN 7). ``k_theta = None`` means ``2 sqrt(k_y)`` (critical damping)."""
+
+    k_x: float = 1.0
+    k_y: float = 4.0
+    k_theta: float | None = None
+
+    def __post_init__(self) -> None:
+        _positive(self, "k_x", "k_y")
+        if self.k_theta is not None:
+            _positive(self, "k_theta")
+
+    @property
+    def gain_theta(self) -> float:
+        return 2.0 * math.sqrt(self.k_y) if self.k_theta is None else float(self.k_theta)
+
+
+Policy = Literal["none", "uniform", "proposed", "confidence"]
+POLICIES: tuple[str, ...] = ("none", "uniform", "proposed", "confidence")
+
+
+@dataclass(frozen=True)
+class SharingConfig:
+    """Control sharing (DESIGN 8): the policy and the danger interval ``[d_Amin, d_Amax]`` (m)."""
+
+    policy: Policy = "proposed"
+    d_Amin: float = 0.5
+    d_Amax: float = 3.0
+
+    def __post_init__(self) -> None:
+        _choice(self, "policy", POLICIES)
+        _non_negative(self, "d_Amin")
+        _positive(self, "d_Amax")
+        if self.d_Amin >= self.d_Amax:
+            raise ConfigError(f"d_Amin ({self.d_Amin}) must be < d_Amax ({self.d_Amax})", "d_Amin")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """RiskRRT (DESIGN 6). Times in s, distances in m.
+
+    ``node_budget`` nodes are grown per cycle; ``time_cap_s`` (optional) also stops a cycle by the wall
+    clock, which makes results depend on the machine. ``batch`` samples are drawn and expanded together
+    (1 gives the strictly sequential algorithm).
+    """
+
+    dt: float = 0.3
+    depth: int = 50
+    n_v: int = 3
+    n_omega: int = 5
+    w_risk: float = 2.0
+    rotation_weight: float = 0.5
+    window: float = 5.0
+    goal_bias: float = 0.02
+    node_budget: int = 500
+    max_nodes: int = 20000
+    time_cap_s: float | None = None
+    batch: int = 8
+    risk_max: float = 0.3
+    goal_tolerance: float = 0.3
+    off_path_tolerance: float = 0.3
+    obstacle_sigma: float = 0.05
+    person_radius: float = 0.25
+    prediction_sigma0: float = 0.1
+    prediction_sigma_rate: float = 0.3
+    social_weight: float = 1.0
+    v_min: float = -0.1
+    grid_resolution: float = 0.05
+    grid_size: float = 12.0
+
+    def __post_init__(self) -> None:
+        _positive(
+            self,
+            "dt",
+            "window",
+            "goal_tolerance",
+            "off_path_tolerance",
+            "obstacle_sigma",
+            "person_radius",
+            "grid_resolution",
+            "grid_size",
+        )
+        _non_negative(self, "w_risk", "rotation_weight", "prediction_sigma0", "prediction_sigma_rate", "social_weight")
+        _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "batch")
+        _unit_interval(self, "goal_bias")
+        _unit_interval(self, "risk_max", open_low=True)
+        if self.time_cap_s is not None:
+            _positive(self, "time_cap_s")
+        if _finite(self, "v_min") > 0.0:
+            raise ConfigError(f"v_min must be <= 0, got {self.v_min}", "v_min")
+        if self.n_omega >= 2 and self.n_omega % 2 == 0:
+            raise ConfigError(
+                f"n_omega must be odd so that the control grid holds omega = 0, got {self.n_omega}", "n_omega"
+            )
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Input timeouts (s) of DESIGN 11: older inputs bring the chair to a stop."""
+
+    joystick_timeout: float = 0.5
+    scan_timeout: float = 0.5
+    pose_timeout: float = 0.5
+    path_timeout: float = 1.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout")
+
+
+@dataclass(frozen=True)
+class AssistantConfig:
+    """Everything the :class:`~wheelchair_assist.assistant.Assistant` needs; rates in Hz."""
+
+    chair: ChairConfig = field(default_factory=ChairConfig)
+    joystick: JoystickConfig = field(default_factory=JoystickConfig)
+    social: SocialConfig = field(default_factory=SocialConfig)
+    danger: DangerConfig = field(default_factory=DangerConfig)
+    intention: IntentionConfig = field(default_factory=IntentionConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    sharing: SharingConfig = field(default_factory=SharingConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    control_rate_hz: float = 20.0
+    planner_rate_hz: float = 5.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "control_rate_hz", "planner_rate_hz")
+        if self.planner_rate_hz > self.control_rate_hz:
+            raise ConfigError(
+                f"planner_rate_hz ({self.planner_rate_hz}) must not exceed control_rate_hz ({self.control_rate_hz})",
+                "planner_rate_hz",
+            )
+
+    def with_policy(self, policy: str) -> AssistantConfig:
+        """A copy with another sharing policy."""
+        return dataclasses.replace(self, sharing=dataclasses.replace(self.sharing, policy=policy))  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------------------------------
+# loading
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return " | ".join(repr(a) for a in get_args(tp))
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    if origin is tuple:
+        return "a list"
+    if tp is type(None):
+        return "null"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, key: str) -> Any:
+    """Convert a YAML value to the annotated type ``tp`` or raise a ConfigError naming ``key``."""
+    origin = get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(value, arg, key)
+            except ConfigError as exc:
+                errors.append(exc)
+        raise ConfigError(f"expected {_type_name(tp)}, got {value!r}", key)
+    if origin is Literal:
+        allowed = get_args(tp)
+        if value not in allowed:
+            hint = difflib.get_close_matches(str(value), [str(a) for a in allowed], n=1)
+            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ConfigError(f"expected one of {', '.join(map(repr, allowed))}, got {value!r}{extra}", key)
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"expected a list, got {value!r}", key)
+        args = get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        if len(args) != len(value):
+            raise ConfigError(f"expected a list of {len(args)} values, got {len(value)}", key)
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        if value is None:
+            value = {}
+        return _from_mapping(tp, value, key)
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"expected a number, got {value!r}", key)
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ConfigError(f"expected a whole number, got {value!r}", key)
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"expected true or false, got {value!r}", key)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"expected a string, got {value!r}", key)
+        return value
+    if tp is Any:
+        return value
+    raise ConfigError(f"cannot read a value of type {_type_name(tp)}", key)
+
+
+def unknown_key_error(key: str, allowed: list[str], where: str) -> ConfigError:
+    """The error for an unknown key, with the closest allowed key as a suggestion."""
+    hint = difflib.get_close_matches(key, allowed, n=1, cutoff=0.5)
+    extra = f" (did you mean {hint[0]!r}?)" if hint else f" (allowed: {', '.join(sorted(allowed))})"
+    full = f"{where}.{key}" if where else key
+    return ConfigError(f"unknown key {full!r}{extra}", full)
+
+
+def _from_mapping(cls: type[T], data: Any, where: str) -> T:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"expected a mapping of keys to values, got {type(data).__name__}", where)
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        if not isinstance(key, str) or key not in fields:
+            raise unknown_key_error(str(key), list(fields), where)
+        kwargs[key] = _convert(value, hints[key], f"{where}.{key}" if where else key)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        full = f"{where}.{exc.key}" if where and exc.key else (exc.key or where)
+        msg = exc.detail
+        if exc.key and where and msg.startswith(exc.key):
+            msg = full + msg[len(exc.key) :]
+        raise ConfigError(msg, full) from None
+
+
+def from_mapping(cls: type[T], data: Any, *, source: str = "") -> T:
+    """Build the config dataclass ``cls`` from a mapping, checking keys, types and values.
+
+    Errors are :class:`ConfigError` whose message starts with ``source`` (a file name) and names the key.
+    """
+    try:
+        return _from_mapping(cls, data, "")
+    except ConfigError as exc:
+        if source:
+            raise ConfigError(f"{source}: {exc.detail}", exc.key) from None
+        raise
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file with ``yaml.safe_load``; errors name the file (and line when YAML knows it)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{p}: cannot read: {exc}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{p}: not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ConfigError(f"{p}: YAML nested too deeply") from None
+
+
+def load_config(path: str | Path, cls: type[T] = AssistantConfig) -> T:  # type: ignore[assignment]
+    """Load a YAML file into the config dataclass ``cls`` (default :class:`AssistantConfig`).
+
+    An empty file gives the defaults.
+    """
+    data = read_yaml(path)
+    return from_mapping(cls, {} if data is None else data, source=str(path))
+
+
+def to_mapping(cfg: Any) -> Any:
+    """A config dataclass as plain dicts, lists and scalars (the inverse of :func:`from_mapping`)."""
+    if dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
+        return {f.name: to_mapping(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
+    if isinstance(cfg, tuple | list):
+        return [to_mapping(v) for v in cfg]
+    return cfg
+
+
+__all__ = [
+    "POLICIES",
+    "AssistantConfig",
+    "ChairConfig",
+    "ConfigError",
+    "DangerConfig",
+    "IntentionConfig",
+    "JoystickConfig",
+    "PlannerConfig",
+    "SafetyConfig",
+    "SharingConfig",
+    "SocialConfig",
+    "TrackingConfig",
+    "from_mapping",
+    "load_config",
+    "read_yaml",
+    "to_mapping",
+    "unknown_key_error",
+]

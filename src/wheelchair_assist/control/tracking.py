@@ -1,0 +1,64 @@
+"""Path tracking with the Kanayama law (DESIGN 7; Kanayama et al. 1991)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import TrackingConfig
+from ..geometry import FloatArray, TimedPath, wrap_angle
+
+
+def tracking_errors(pose: FloatArray, ref_pose: FloatArray) -> FloatArray:
+    """Errors ``(..., 3)`` = ``(e_x, e_y, e_theta)`` of the reference in the chair frame (broadcast)."""
+    p = np.asarray(pose, dtype=float)
+    r = np.asarray(ref_pose, dtype=float)
+    dx = r[..., 0] - p[..., 0]
+    dy = r[..., 1] - p[..., 1]
+    c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
+    e_x = c * dx + s * dy
+    e_y = -s * dx + c * dy
+    e_th = wrap_angle(r[..., 2] - p[..., 2])
+    return np.stack(np.broadcast_arrays(e_x, e_y, e_th), axis=-1)
+
+
+def kanayama(
+    pose: FloatArray,
+    ref_pose: FloatArray,
+    v_r: FloatArray | float,
+    omega_r: FloatArray | float,
+    k_x: float,
+    k_y: float,
+    k_theta: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Kanayama's tracking law, vectorised over leading dimensions.
+
+    ``v = v_r cos(e_theta) + K_x e_x``, ``omega = omega_r + v_r (K_y e_y + K_theta sin(e_theta))``.
+    Unclipped; the caller clips to the chair's limits.
+    """
+    e = tracking_errors(pose, ref_pose)
+    vr = np.asarray(v_r, dtype=float)
+    wr = np.asarray(omega_r, dtype=float)
+    v = vr * np.cos(e[..., 2]) + k_x * e[..., 0]
+    w = wr + vr * (k_y * e[..., 1] + k_theta * np.sin(e[..., 2]))
+    return np.asarray(v), np.asarray(w)
+
+
+class KanayamaTracker:
+    """Tracks a :class:`TimedPath`: the reference at time ``t`` and the law's command toward it."""
+
+    def __init__(self, cfg: TrackingConfig) -> None:
+        self.cfg = cfg
+
+    def command(self, pose: FloatArray, path: TimedPath, t: float) -> tuple[float, float]:
+        """``(v_r', omega_r')`` (m/s, rad/s) that steer the chair at ``pose`` onto ``path`` at time ``t``."""
+        ref, v_r, w_r = path.reference(t)
+        v, w = kanayama(np.asarray(pose, dtype=float), ref, v_r, w_r, self.cfg.k_x, self.cfg.k_y, self.cfg.gain_theta)
+        vf, wf = float(v), float(w)
+        if not (math.isfinite(vf) and math.isfinite(wf)):
+            return 0.0, 0.0
+        return vf, wf
+
+
+__all__ = ["KanayamaTracker", "kanayama", "tracking_errors"]

@@ -1,0 +1,182 @@
+"""Distance to danger ``d_A`` (DESIGN 4, paper V-B).
+
+``d_A`` is the gap (m) between the chair's footprint and the closest obstacle (laser points or map
+segments) or social contour (``f >= tau_s``); 0 when touching or inside. Three readings:
+
+- ``euclidean``: in every direction;
+- ``forward``: only what lies within +/-90 degrees of the direction of motion (the half-plane ahead of
+  the chair when the command drives forward, behind it when reversing; all directions when turning in
+  place or at rest, because then nothing is "ahead");
+- ``user_path``: the arc length the chair would travel holding the user's command before its footprint
+  touches danger, searched up to ``horizon``; ``horizon`` when nothing is met.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import DangerConfig
+from .geometry import (
+    FloatArray,
+    Footprint,
+    integrate_arc,
+    point_segment_distances,
+    points_in_polygons,
+    polygons_array,
+    polygons_edges,
+    to_local,
+)
+
+_EMPTY_POINTS = np.zeros((0, 2))
+_EMPTY_SEGMENTS = np.zeros((0, 4))
+
+
+def clip_segments_to_half_plane(segments: FloatArray) -> FloatArray:
+    """Clip segments ``(M, 4)`` given in a local frame to the half-plane ``x >= 0``; ``(M', 4)``."""
+    s = np.asarray(segments, dtype=float).reshape(-1, 4)
+    x0, x1 = s[:, 0], s[:, 2]
+    keep = (x0 >= 0.0) | (x1 >= 0.0)
+    s = s[keep]
+    x0, x1 = s[:, 0], s[:, 2]
+    out = s.copy()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = x0 / (x0 - x1)
+    cut = (x0 < 0.0) ^ (x1 < 0.0)
+    y_at = s[:, 1] + t * (s[:, 3] - s[:, 1])
+    first_out = cut & (x0 < 0.0)
+    second_out = cut & (x1 < 0.0)
+    out[first_out, 0] = 0.0
+    out[first_out, 1] = y_at[first_out]
+    out[second_out, 2] = 0.0
+    out[second_out, 3] = y_at[second_out]
+    return out
+
+
+def _footprint_gap_local(footprint: Footprint, points: FloatArray, segments: FloatArray) -> float:
+    """Gap from a footprint at the origin to local points ``(N, 2)`` and segments ``(M, 4)``."""
+    origin = np.zeros((1, 3))
+    gap = np.inf
+    if points.shape[0]:
+        gap = min(gap, float(footprint.clearance_points(origin, points)[0]))
+    if segments.shape[0]:
+        gap = min(gap, float(footprint.clearance_segments(origin, segments)[0]))
+    return gap
+
+
+def danger_distance(
+    pose: FloatArray,
+    footprint: Footprint,
+    *,
+    points: FloatArray | None = None,
+    segments: FloatArray | None = None,
+    contours: FloatArray | Sequence[FloatArray] = (),
+    mode: str = "euclidean",
+    command: tuple[float, float] = (0.0, 0.0),
+    horizon: float = 3.0,
+    step: float = 0.05,
+) -> float:
+    """``d_A`` (m) for the chair at ``pose (3,)``.
+
+    ``points (N, 2)`` are obstacle points and ``segments (M, 4)`` map walls, both in the world frame;
+    ``contours`` are the social ``tau_s`` polygons. ``command = (v, omega)`` is the user's command, which
+    sets the direction of motion (``forward``) or the held path (``user_path``), up to ``horizon`` (m).
+    Returns 0 when the footprint touches or overlaps danger, ``inf`` with nothing around (``euclidean``,
+    ``forward``) or ``horizon`` (``user_path``).
+    """
+    p = np.asarray(pose, dtype=float).reshape(3)
+    pts = _EMPTY_POINTS if points is None else np.asarray(points, dtype=float).reshape(-1, 2)
+    seg = _EMPTY_SEGMENTS if segments is None else np.asarray(segments, dtype=float).reshape(-1, 4)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    seg = seg[np.isfinite(seg).all(axis=1)]
+    if mode == "user_path":
+        return _user_path_distance(p, footprint, pts, seg, contours, command, horizon, step)
+    polys = polygons_array(contours)
+    # Inside a social contour is distance 0 in every mode.
+    if polys.shape[0] and points_in_polygons(p[None, :2], polys).any():
+        return 0.0
+    all_segments = np.concatenate([seg, polygons_edges(polys)], axis=0) if polys.shape[0] else seg
+    if mode == "euclidean" and footprint.is_disc:
+        # A disc's gap does not depend on the heading: no change of frame needed.
+        gap = np.inf
+        if pts.shape[0]:
+            gap = float(np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]).min()) - footprint.radius
+        if all_segments.shape[0]:
+            d = float(point_segment_distances(p[None, :2], all_segments).min()) - footprint.radius
+            gap = min(gap, d)
+        return max(0.0, gap)
+    local_pts = to_local(p, pts)
+    a = to_local(p, all_segments[:, :2])
+    b = to_local(p, all_segments[:, 2:])
+    local_seg = np.concatenate([a, b], axis=1)
+    if mode == "forward":
+        v = float(command[0])
+        if v != 0.0 and np.isfinite(v):
+            sign = 1.0 if v > 0.0 else -1.0
+            local_pts = local_pts[sign * local_pts[:, 0] >= 0.0]
+            flipped = local_seg * np.array([sign, 1.0, sign, 1.0])
+            local_seg = clip_segments_to_half_plane(flipped) * np.array([sign, 1.0, sign, 1.0])
+    elif mode != "euclidean":
+        raise ValueError(f"unknown d_A mode {mode!r}; expected euclidean, forward or user_path")
+    gap = _footprint_gap_local(footprint, local_pts, local_seg)
+    return max(0.0, gap)
+
+
+def _user_path_distance(
+    pose: FloatArray,
+    footprint: Footprint,
+    pts: FloatArray,
+    seg: FloatArray,
+    contours: FloatArray | Sequence[FloatArray],
+    command: tuple[float, float],
+    horizon: float,
+    step: float,
+) -> float:
+    v, omega = float(command[0]), float(command[1])
+    if not (np.isfinite(v) and np.isfinite(omega)):
+        v, omega = 0.0, 0.0
+    # Poses along the held command, every `step` metres of travel (or one when turning in place).
+    n = max(1, int(np.ceil(horizon / step))) + 1 if abs(v) > 1e-9 else 1
+    s = np.linspace(0.0, horizon, n) if n > 1 else np.zeros(1)
+    duration = s / abs(v) if abs(v) > 1e-9 else np.zeros(1)
+    poses = integrate_arc(np.broadcast_to(pose, (n, 3)), v, omega, duration)
+    gap = np.full(n, np.inf)
+    if pts.shape[0]:
+        gap = np.minimum(gap, footprint.clearance_points(poses, pts))
+    if seg.shape[0]:
+        gap = np.minimum(gap, footprint.clearance_segments(poses, seg))
+    if len(contours):
+        gap = np.minimum(gap, footprint.clearance_regions(poses, contours))
+    hit = np.nonzero(gap <= 0.0)[0]
+    if hit.size == 0:
+        return float(horizon)
+    return float(s[hit[0]])
+
+
+def danger_distance_from_config(
+    pose: FloatArray,
+    footprint: Footprint,
+    cfg: DangerConfig,
+    horizon: float,
+    *,
+    points: FloatArray | None = None,
+    segments: FloatArray | None = None,
+    contours: FloatArray | Sequence[FloatArray] = (),
+    command: tuple[float, float] = (0.0, 0.0),
+) -> float:
+    """:func:`danger_distance` with the mode and step of ``cfg``."""
+    return danger_distance(
+        pose,
+        footprint,
+        points=points,
+        segments=segments,
+        contours=contours,
+        mode=cfg.mode,
+        command=command,
+        horizon=horizon,
+        step=cfg.user_path_step,
+    )
+
+
+__all__ = ["clip_segments_to_half_plane", "danger_distance", "danger_distance_from_config"]

@@ -1,0 +1,1 @@
+"""Experiments: the demonstration, the paper's experiment and batch runs."""

@@ -1,0 +1,207 @@
+"""Short-term user intention (DESIGN 5, paper V-A, eqs. 1-6).
+
+Candidates are a random goal ``X_r`` drawn in the annular sector the joystick points into, and the
+pre-set (or learned) goals ``X_1..X_n``. Their posterior is ``P_i ∝ L_i * prior_i`` with the likelihood
+``L_i = max(0, 1 - |phi_i| / pi)`` of the joystick direction; the short-term goal ``X_g`` is the most
+probable candidate and its posterior ``P_g`` the confidence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import IntentionConfig
+from .geometry import FloatArray, wrap_angle
+
+
+def sample_random_goal(pose: FloatArray, phi_star: float, cfg: IntentionConfig, rng: np.random.Generator) -> FloatArray:
+    """A goal ``(x, y, theta)`` uniform (by area) in the annular sector around the chair.
+
+    Radius in ``[r_min, r_max]``, bearing in ``phi_star +/- phi_r`` (world frame, rad); its heading is
+    the bearing from the chair to it.
+    """
+    p = np.asarray(pose, dtype=float).reshape(3)
+    u, b = rng.random(2)
+    r = math.sqrt(cfg.r_min**2 + u * (cfg.r_max**2 - cfg.r_min**2))
+    bearing = float(wrap_angle(phi_star + (2.0 * b - 1.0) * cfg.phi_r))
+    return np.array([p[0] + r * math.cos(bearing), p[1] + r * math.sin(bearing), bearing])
+
+
+def likelihood(pose: FloatArray, phi_star: float, goals: FloatArray) -> FloatArray:
+    """Normalised joystick-direction likelihood ``(G,)`` of goals ``(G, 2+)`` (eq. 4, corrected).
+
+    ``L_i = max(0, 1 - |phi_i| / pi)`` with ``phi_i`` the wrapped angle between the joystick direction
+    ``phi_star`` and the bearing to goal ``i``; normalised to sum to 1 (uniform if all are 0).
+    """
+    p = np.asarray(pose, dtype=float).reshape(3)
+    g = np.asarray(goals, dtype=float).reshape(len(goals), -1)
+    bearing = np.arctan2(g[:, 1] - p[1], g[:, 0] - p[0])
+    phi = np.abs(wrap_angle(bearing - phi_star))
+    raw = np.maximum(0.0, 1.0 - phi / math.pi)
+    total = raw.sum()
+    return raw / total if total > 0.0 else np.full(raw.shape, 1.0 / max(1, raw.size))
+
+
+def preset_prior(distances: FloatArray, kind: str, prior_range: float) -> FloatArray:
+    """Unnormalised prior ``(G,)`` of pre-set goals at ``distances`` (m) from the chair.
+
+    ``linear``: ``max(0, 1 - d / prior_range)`` (the paper's simulation); ``inverse``: ``1 / d`` (eq. 6,
+    with ``d`` floored at 1 cm).
+    """
+    d = np.asarray(distances, dtype=float)
+    if kind == "linear":
+        return np.asarray(np.maximum(0.0, 1.0 - d / prior_range))
+    if kind == "inverse":
+        return np.asarray(1.0 / np.maximum(d, 0.01))
+    raise ValueError(f"unknown prior {kind!r}; expected linear or inverse")
+
+
+def posterior(
+    pose: FloatArray,
+    phi_star: float,
+    random_goal: FloatArray | None,
+    preset_goals: FloatArray,
+    cfg: IntentionConfig,
+) -> FloatArray:
+    """Posterior ``(G,)`` over ``[X_r, X_1..X_n]`` (the random goal first when given), summing to 1.
+
+    The random goal's prior is ``delta``; the pre-set goals' prior follows ``cfg.prior``. When every
+    product is 0 the random goal (or a uniform choice) takes it all.
+    """
+    p = np.asarray(pose, dtype=float).reshape(3)
+    presets = np.asarray(preset_goals, dtype=float).reshape(-1, 3)
+    goals = presets if random_goal is None else np.vstack([np.asarray(random_goal).reshape(1, 3), presets])
+    if goals.shape[0] == 0:
+        return np.zeros(0)
+    lik = likelihood(p, phi_star, goals)
+    d = np.hypot(presets[:, 0] - p[0], presets[:, 1] - p[1])
+    prior = preset_prior(d, cfg.prior, cfg.prior_range)
+    if random_goal is not None:
+        prior = np.concatenate([[cfg.delta], prior])
+    post = lik * prior
+    total = post.sum()
+    if total <= 0.0 or not np.isfinite(total):
+        out = np.zeros(goals.shape[0])
+        if random_goal is not None:
+            out[0] = 1.0
+        else:
+            out[:] = 1.0 / goals.shape[0]
+        return out
+    return np.asarray(post / total)
+
+
+def needs_new_goal(distance: float | None, distance_at_choice: float, cfg: IntentionConfig) -> bool:
+    """The re-prediction rule: no goal yet, goal reached (``d < d_min``), or out of reach
+    (``d >= max(d_max, d_0)``)."""
+    if distance is None:
+        return True
+    return distance < cfg.d_min or distance >= max(cfg.d_max, distance_at_choice)
+
+
+@dataclass(frozen=True)
+class IntentionState:
+    """The estimator's memory between steps: the chosen goal and its distance when chosen (``d_0``)."""
+
+    goal: FloatArray | None = None
+    d0: float = 0.0
+    is_random: bool = True
+    preset_index: int = -1
+
+
+@dataclass(frozen=True)
+class IntentionEstimate:
+    """One step's estimate: the short-term goal ``X_g``, its confidence ``P_g``, the candidates
+    ``(G, 3)`` (random goal first when one was drawn) with their posterior, and whether it was re-chosen."""
+
+    goal: FloatArray | None
+    confidence: float
+    candidates: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    posterior: FloatArray = field(default_factory=lambda: np.zeros(0))
+    is_random: bool = True
+    renewed: bool = False
+
+
+class IntentionEstimator:
+    """Keeps the short-term goal between steps and re-predicts it by the rule of DESIGN 5.
+
+    Each :meth:`update` with a joystick away from rest recomputes the confidence of the kept goal; a new
+    goal is drawn (random goal + posterior over all candidates) only when the rule asks for one. With the
+    joystick at rest the goal is kept and the confidence left as it was.
+    """
+
+    def __init__(self, cfg: IntentionConfig, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.rng = rng
+        self.state = IntentionState()
+        self._last = IntentionEstimate(goal=None, confidence=0.0)
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        if rng is not None:
+            self.rng = rng
+        self.state = IntentionState()
+        self._last = IntentionEstimate(goal=None, confidence=0.0)
+
+    @property
+    def last(self) -> IntentionEstimate:
+        return self._last
+
+    def update(
+        self, pose: FloatArray, phi_star: float | None, preset_goals: FloatArray | None = None
+    ) -> IntentionEstimate:
+        """Estimate for the chair at ``pose (3,)`` with joystick direction ``phi_star`` (world, rad) or
+        ``None`` when the stick is at rest. ``preset_goals`` is ``(n, 3)``."""
+        presets = np.zeros((0, 3)) if preset_goals is None else np.asarray(preset_goals, float).reshape(-1, 3)
+        p = np.asarray(pose, dtype=float).reshape(3)
+        if phi_star is None or not math.isfinite(phi_star):
+            self._last = IntentionEstimate(
+                self.state.goal,
+                self._last.confidence,
+                self._last.candidates,
+                self._last.posterior,
+                self.state.is_random,
+                renewed=False,
+            )
+            return self._last
+        st = self.state
+        dist = None if st.goal is None else math.hypot(st.goal[0] - p[0], st.goal[1] - p[1])
+        if needs_new_goal(dist, st.d0, self.cfg):
+            x_r = sample_random_goal(p, phi_star, self.cfg, self.rng)
+            post = posterior(p, phi_star, x_r, presets, self.cfg)
+            candidates = np.vstack([x_r[None, :], presets])
+            k = int(np.argmax(post))
+            goal = candidates[k].copy()
+            self.state = IntentionState(
+                goal, math.hypot(goal[0] - p[0], goal[1] - p[1]), is_random=(k == 0), preset_index=k - 1
+            )
+            self._last = IntentionEstimate(goal, float(post[k]), candidates, post, k == 0, renewed=True)
+            return self._last
+        # Kept goal: its confidence against the other candidates under the current joystick. A kept
+        # pre-set goal competes with a virtual random goal at the sector's mid radius (no RNG draw).
+        assert st.goal is not None
+        if st.is_random:
+            rival = st.goal
+            k = 0
+        else:
+            r_mid = 0.5 * (self.cfg.r_min + self.cfg.r_max)
+            rival = np.array([p[0] + r_mid * math.cos(phi_star), p[1] + r_mid * math.sin(phi_star), phi_star])
+            k = st.preset_index + 1 if 0 <= st.preset_index < presets.shape[0] else -1
+        candidates = np.vstack([rival[None, :], presets])
+        post = posterior(p, phi_star, rival, presets, self.cfg)
+        conf = float(post[k]) if k >= 0 and post.size else 0.0
+        self._last = IntentionEstimate(st.goal, conf, candidates, post, st.is_random, renewed=False)
+        return self._last
+
+
+__all__ = [
+    "IntentionEstimate",
+    "IntentionEstimator",
+    "IntentionState",
+    "likelihood",
+    "needs_new_goal",
+    "posterior",
+    "preset_prior",
+    "sample_random_goal",
+]

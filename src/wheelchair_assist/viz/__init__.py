@@ -1,0 +1,1 @@
+"""Plots, animations and the interactive window. Needs the ``viz`` (or ``interactive``) extra."""

@@ -1,0 +1,116 @@
+"""Short-term intention (DESIGN 5): sector sampling, likelihood, priors, posterior, re-prediction."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from wheelchair_assist.config import IntentionConfig
+from wheelchair_assist.geometry import wrap_angle
+from wheelchair_assist.intention import (
+    IntentionEstimator,
+    likelihood,
+    needs_new_goal,
+    posterior,
+    preset_prior,
+    sample_random_goal,
+)
+
+CFG = IntentionConfig()
+
+
+@given(st.floats(-10, 10), st.floats(-10, 10), st.floats(-4, 4), st.floats(-4, 4), st.integers(0, 2**32 - 1))
+def test_random_goal_lies_in_the_sector(x: float, y: float, th: float, phi: float, seed: int) -> None:
+    g = sample_random_goal(np.array([x, y, th]), phi, CFG, np.random.default_rng(seed))
+    r = math.hypot(g[0] - x, g[1] - y)
+    assert 1.5 - 1e-9 <= r <= 3.5 + 1e-9
+    bearing = math.atan2(g[1] - y, g[0] - x)
+    assert abs(wrap_angle(bearing - phi)) <= 0.18 + 1e-9
+    assert g[2] == pytest.approx(bearing)
+
+
+def test_random_goals_are_uniform_by_area() -> None:
+    rng = np.random.default_rng(3)
+    r = np.array([math.hypot(*sample_random_goal(np.zeros(3), 0.0, CFG, rng)[:2]) for _ in range(4000)])
+    # Area-uniform: P(r < r_mid) = (r_mid^2 - r_min^2) / (r_max^2 - r_min^2).
+    r_mid = 2.5
+    expected = (r_mid**2 - 1.5**2) / (3.5**2 - 1.5**2)
+    assert np.mean(r < r_mid) == pytest.approx(expected, abs=0.03)
+
+
+def test_likelihood_golden() -> None:
+    goals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    lik = likelihood(np.zeros(3), 0.0, goals)
+    # Raw values 1, 1/2, 0, normalised.
+    assert lik == pytest.approx([2 / 3, 1 / 3, 0.0])
+    # The paper's misprint (1 - |phi|) / pi would go negative past 1 rad: ours never does.
+    assert (likelihood(np.zeros(3), 2.0, goals) >= 0).all()
+
+
+def test_priors_golden() -> None:
+    assert preset_prior(np.array([0.0, 1.5, 3.0, 4.0]), "linear", 3.0) == pytest.approx([1.0, 0.5, 0.0, 0.0])
+    assert preset_prior(np.array([0.5, 2.0]), "inverse", 3.0) == pytest.approx([2.0, 0.5])
+    with pytest.raises(ValueError, match="unknown prior"):
+        preset_prior(np.array([1.0]), "gaussian", 3.0)
+
+
+def test_posterior_golden_and_confidence() -> None:
+    # Random goal straight ahead (L = 1), pre-set goal 1.5 m to the left (phi = pi/2: L = 1/2,
+    # linear prior 1/2). Posterior ∝ [1 * 0.05, 0.5 * 0.5] normalised after L normalisation.
+    x_r = np.array([2.0, 0.0, 0.0])
+    preset = np.array([[0.0, 1.5, 0.0]])
+    post = posterior(np.zeros(3), 0.0, x_r, preset, CFG)
+    lik = np.array([1.0, 0.5]) / 1.5
+    raw = lik * np.array([0.05, 0.5])
+    assert post == pytest.approx(raw / raw.sum())
+    assert post[1] > post[0]
+
+
+@given(
+    st.floats(-4, 4),
+    st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=0, max_size=6),
+    st.sampled_from(["linear", "inverse"]),
+)
+def test_posterior_is_a_distribution(phi: float, goals: list[tuple[float, float]], prior: str) -> None:
+    cfg = IntentionConfig(prior=prior)  # type: ignore[arg-type]
+    presets = np.array([[gx, gy, 0.0] for gx, gy in goals]).reshape(-1, 3)
+    post = posterior(np.zeros(3), phi, np.array([2.0, 0.0, 0.0]), presets, cfg)
+    assert post.shape == (1 + len(goals),)
+    assert (post >= 0).all()
+    assert post.sum() == pytest.approx(1.0)
+
+
+def test_reprediction_rule() -> None:
+    assert needs_new_goal(None, 0.0, CFG)
+    assert needs_new_goal(0.4, 3.0, CFG)  # reached
+    assert not needs_new_goal(2.0, 3.2, CFG)  # on its way
+    assert needs_new_goal(3.3, 3.2, CFG)  # out of reach: beyond max(d_max, d_0)
+    assert not needs_new_goal(3.2, 3.4, CFG)  # a far random goal is not discarded at once
+    assert needs_new_goal(3.0, 2.0, CFG)  # d >= d_max
+
+
+def test_estimator_keeps_goal_at_rest_and_renews_when_reached() -> None:
+    est = IntentionEstimator(CFG, np.random.default_rng(0))
+    first = est.update(np.zeros(3), 0.0)
+    assert first.renewed and first.goal is not None and first.is_random and first.confidence == 1.0
+    kept = est.update(np.array([0.2, 0.0, 0.0]), 0.05)
+    assert not kept.renewed and np.array_equal(kept.goal, first.goal)
+    rest = est.update(np.array([0.3, 0.0, 0.0]), None)
+    assert np.array_equal(rest.goal, first.goal) and not rest.renewed
+    at_goal = est.update(first.goal, 0.0)
+    assert at_goal.renewed and not np.array_equal(at_goal.goal, first.goal)
+
+
+def test_estimator_prefers_a_preset_goal_in_the_joystick_direction() -> None:
+    est = IntentionEstimator(CFG, np.random.default_rng(1))
+    preset = np.array([[1.0, 0.1, 0.0]])
+    out = est.update(np.zeros(3), 0.0, preset)
+    assert not out.is_random and np.array_equal(out.goal, preset[0])
+    # Confidence of the kept pre-set goal falls when the stick turns away from it.
+    toward = est.update(np.zeros(3), 0.0, preset).confidence
+    away = est.update(np.zeros(3), 2.5, preset).confidence
+    assert away < toward
