@@ -2,6 +2,7 @@
 
 from .base import PlanDiagnostics, Planner, PlanRequest, PlanResult, PlanStatus, Scene, StopReason
 from .direct import DirectPlanner
+from .registry import PlannerFactory, make_planner, planner_names, register_planner
 
 __all__ = [
     "DirectPlanner",
@@ -10,6 +11,10 @@ __all__ = [
     "PlanResult",
     "PlanStatus",
     "Planner",
+    "PlannerFactory",
     "Scene",
     "StopReason",
+    "make_planner",
+    "planner_names",
+    "register_planner",
 ]

@@ -1,0 +1,39 @@
+"""Planners by name, so that scenarios, the CLI and experiments can choose one."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable
+
+from ..config import AssistantConfig
+from .base import Planner
+from .direct import DirectPlanner
+
+PlannerFactory = Callable[[AssistantConfig], Planner]
+
+_FACTORIES: dict[str, PlannerFactory] = {
+    "direct": lambda cfg: DirectPlanner(cfg.chair, dt=cfg.planner.dt, tolerance=cfg.planner.goal_tolerance),
+}
+
+
+def register_planner(name: str, factory: PlannerFactory) -> None:
+    """Make a planner available by ``name`` (e.g. to :func:`make_planner`)."""
+    _FACTORIES[name] = factory
+
+
+def planner_names() -> list[str]:
+    return sorted(_FACTORIES)
+
+
+def make_planner(name: str, cfg: AssistantConfig) -> Planner:
+    """A new planner of kind ``name`` configured from ``cfg``."""
+    try:
+        factory = _FACTORIES[name]
+    except KeyError:
+        hint = difflib.get_close_matches(name, list(_FACTORIES), n=1)
+        extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+        raise ValueError(f"unknown planner {name!r}{extra}; known: {', '.join(planner_names())}") from None
+    return factory(cfg)
+
+
+__all__ = ["PlannerFactory", "make_planner", "planner_names", "register_planner"]
