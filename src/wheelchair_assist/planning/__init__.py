@@ -2,7 +2,7 @@
 
 from .base import PlanDiagnostics, Planner, PlanRequest, PlanResult, PlanStatus, Scene, StopReason
 from .direct import DirectPlanner
-from .registry import PlannerFactory, make_planner, planner_names, register_planner
+from .registry import PlannerFactory, make_planner, planner_names
 
 __all__ = [
     "DirectPlanner",
@@ -16,5 +16,4 @@ __all__ = [
     "StopReason",
     "make_planner",
     "planner_names",
-    "register_planner",
 ]

@@ -1,4 +1,4 @@
-"""Planners by name, so that scenarios, the CLI and experiments can choose one."""
+"""Planners by name, so that scenarios, the CLI and experiments can choose one (a fixed table)."""
 
 from __future__ import annotations
 
@@ -16,11 +16,6 @@ _FACTORIES: dict[str, PlannerFactory] = {
 }
 
 
-def register_planner(name: str, factory: PlannerFactory) -> None:
-    """Make a planner available by ``name`` (e.g. to :func:`make_planner`)."""
-    _FACTORIES[name] = factory
-
-
 def planner_names() -> list[str]:
     return sorted(_FACTORIES)
 
@@ -36,4 +31,4 @@ def make_planner(name: str, cfg: AssistantConfig) -> Planner:
     return factory(cfg)
 
 
-__all__ = ["PlannerFactory", "make_planner", "planner_names", "register_planner"]
+__all__ = ["PlannerFactory", "make_planner", "planner_names"]
