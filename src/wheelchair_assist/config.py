@@ -236,9 +236,11 @@ class SharingConfig:
 class PlannerConfig:
     """RiskRRT (DESIGN 6). Times in s, distances in m.
 
-    ``node_budget`` nodes are grown per cycle; ``time_cap_s`` (optional) also stops a cycle by the wall
-    clock, which makes results depend on the machine. ``batch`` samples are drawn and expanded together
-    (1 gives the strictly sequential algorithm).
+    Walking people's predicted position uncertainty grows at ``prediction_sigma_rate`` (m/s), standing
+    people's at ``prediction_sigma_rate_standing``. ``node_budget`` nodes are grown per cycle;
+    ``time_cap_s`` (optional) also stops a cycle by the wall clock, which makes results depend on the
+    machine. ``batch`` samples are drawn and expanded together (1 gives the strictly sequential
+    algorithm). ``social_weight`` scales the disturbance risk outside the social contours.
     """
 
     dt: float = 0.3
@@ -252,7 +254,7 @@ class PlannerConfig:
     node_budget: int = 500
     max_nodes: int = 20000
     time_cap_s: float | None = None
-    batch: int = 8
+    batch: int = 16
     risk_max: float = 0.3
     goal_tolerance: float = 0.3
     off_path_tolerance: float = 0.3
@@ -260,7 +262,8 @@ class PlannerConfig:
     person_radius: float = 0.25
     prediction_sigma0: float = 0.1
     prediction_sigma_rate: float = 0.3
-    social_weight: float = 1.0
+    prediction_sigma_rate_standing: float = 0.05
+    social_weight: float = 0.05
     v_min: float = -0.1
     grid_resolution: float = 0.05
     grid_size: float = 12.0
@@ -277,7 +280,15 @@ class PlannerConfig:
             "grid_resolution",
             "grid_size",
         )
-        _non_negative(self, "w_risk", "rotation_weight", "prediction_sigma0", "prediction_sigma_rate", "social_weight")
+        _non_negative(
+            self,
+            "w_risk",
+            "rotation_weight",
+            "prediction_sigma0",
+            "prediction_sigma_rate",
+            "prediction_sigma_rate_standing",
+            "social_weight",
+        )
         _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "batch")
         _unit_interval(self, "goal_bias")
         _unit_interval(self, "risk_max", open_low=True)

@@ -3,6 +3,8 @@
 from .base import PlanDiagnostics, Planner, PlanRequest, PlanResult, PlanStatus, Scene, StopReason
 from .direct import DirectPlanner
 from .registry import PlannerFactory, make_planner, planner_names
+from .risk import RiskModel
+from .riskrrt import RiskRRT, control_grid
 
 __all__ = [
     "DirectPlanner",
@@ -12,8 +14,11 @@ __all__ = [
     "PlanStatus",
     "Planner",
     "PlannerFactory",
+    "RiskModel",
+    "RiskRRT",
     "Scene",
     "StopReason",
+    "control_grid",
     "make_planner",
     "planner_names",
 ]

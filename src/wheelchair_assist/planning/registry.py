@@ -8,11 +8,13 @@ from collections.abc import Callable
 from ..config import AssistantConfig
 from .base import Planner
 from .direct import DirectPlanner
+from .riskrrt import RiskRRT
 
 PlannerFactory = Callable[[AssistantConfig], Planner]
 
 _FACTORIES: dict[str, PlannerFactory] = {
     "direct": lambda cfg: DirectPlanner(cfg.chair, dt=cfg.planner.dt, tolerance=cfg.planner.goal_tolerance),
+    "riskrrt": lambda cfg: RiskRRT(cfg.planner, cfg.chair, cfg.social),
 }
 
 

@@ -1,0 +1,479 @@
+"""RiskRRT: the risk-aware, socially constrained local planner (DESIGN 6; Fulgenzi et al. 2010,
+Rios-Martinez et al. 2011).
+
+The tree holds time-indexed unicycle nodes ``(x, y, theta, v, omega, t)``; a child is its parent's
+state after holding one control of the inclusive ``n_v x n_omega`` grid within the acceleration
+window for ``dt`` seconds (exact arcs). Growth samples points in a window around the best node (or the
+goal, with probability ``goal_bias``), picks the open node minimising ``w_risk * risk +
+cost_to_go(node, sample)`` and expands its untried control whose end pose is closest to the sample.
+``batch`` samples are drawn and expanded at once (vectorised); ``batch = 1`` is the strictly sequential
+algorithm. Each node's risk is the probability of collision at its time (:class:`RiskModel`); the path
+risk is ``1 - prod(1 - p_node)`` from the root, and nodes whose path risk exceeds ``risk_max`` are
+closed.
+
+Each cycle the tree is re-rooted at the node the chair has reached on the last returned branch, the
+other branches are dropped, every kept node's risk is recomputed with the newest scene, and the tree
+keeps growing within the node budget (anytime). It is rebuilt from scratch when the chair is off the
+path by more than ``off_path_tolerance`` or the goal changed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..config import ChairConfig, PlannerConfig, SocialConfig
+from ..geometry import FloatArray, Footprint, IntArray, TimedPath, integrate_arc, wrap_angle
+from .base import PlanDiagnostics, PlanRequest, PlanResult, PlanStatus, StopReason
+from .risk import RiskModel
+
+# Trees larger than this use a k-d tree of the nodes present at the start of a cycle to choose nodes.
+_KD_MIN = 64
+_KD_NEIGHBOURS = 8
+# Nodes grown since the k-d tree was built are searched exhaustively; past this many, it is rebuilt.
+_KD_REBUILD = 256
+
+
+def control_grid(value: FloatArray, rate: float, dt: float, low: float, high: float, n: int) -> FloatArray:
+    """Inclusive grids ``(K, n)`` of controls reachable from ``value (K,)`` within ``rate * dt``.
+
+    The grid spans ``[value - rate dt, value + rate dt]`` clipped to ``[low, high]``, both ends
+    included; when zero lies inside the window the interior grid value closest to it is set to exactly
+    zero (so the planner can always go straight or stop), for ``n >= 3``.
+    """
+    v = np.asarray(value, dtype=float).reshape(-1)
+    lo = np.clip(v - rate * dt, low, high)
+    hi = np.clip(v + rate * dt, low, high)
+    if n == 1:
+        grid = np.clip(v, low, high)[:, None]
+    else:
+        grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, n)[None, :]
+    contains_zero = (lo <= 0.0) & (hi >= 0.0)
+    if contains_zero.any() and n >= 3:
+        # Snap the interior value closest to zero, so that both bounds stay in the grid.
+        k = 1 + np.argmin(np.abs(grid[:, 1:-1]), axis=1)
+        rows = np.nonzero(contains_zero)[0]
+        grid[rows, k[rows]] = 0.0
+    return np.asarray(grid)
+
+
+def _assign_controls(chosen: IntArray, d2: FloatArray, n_controls: int, rounds: int = 3) -> IntArray:
+    """Give each sample the untried control of its chosen node whose end is closest to it.
+
+    ``chosen (K,)`` are the samples' nodes and ``d2 (K, C)`` the squared distances from each control's end
+    pose to the sample (``inf`` for tried controls). When samples share a node and a control, the first
+    keeps it and the others take their next-closest control, for up to ``rounds`` rounds; a sample left
+    without a control gets -1.
+    """
+    k = chosen.size
+    d2 = d2.copy()
+    assigned = np.full(k, -1, dtype=np.int64)
+    same_node = (chosen[:, None] == chosen[None, :]).astype(np.int64)
+    rows = np.arange(k)
+    for _ in range(rounds):
+        pending = assigned < 0
+        c = np.argmin(d2, axis=1)
+        candidate = pending & np.isfinite(d2[rows, c])
+        if not candidate.any():
+            break
+        keys = np.where(candidate, chosen * n_controls + c, -1 - rows)
+        _, first = np.unique(keys, return_index=True)
+        win = np.zeros(k, dtype=bool)
+        win[first] = True
+        win &= candidate
+        assigned[win] = c[win]
+        won = np.zeros((k, n_controls), dtype=np.int64)
+        won[rows[win], c[win]] = 1
+        d2[(same_node @ won) > 0] = np.inf
+        if (assigned >= 0).all():
+            break
+    return assigned
+
+
+class _Tree:
+    """Struct-of-arrays storage; parents always precede their children."""
+
+    def __init__(self, capacity: int, n_controls: int) -> None:
+        self.capacity = capacity
+        self.n_controls = n_controls
+        self.state = np.zeros((capacity, 8))  # x, y, theta, v, omega, t, cos(theta), sin(theta)
+        self.parent = np.full(capacity, -1, dtype=np.int64)
+        self.depth = np.zeros(capacity, dtype=np.int64)
+        self.node_risk = np.zeros(capacity)
+        self.path_risk = np.zeros(capacity)
+        self.tried = np.zeros((capacity, n_controls), dtype=bool)
+        self.is_open = np.zeros(capacity, dtype=bool)
+        self.n = 0
+
+    def add(
+        self, states: FloatArray, parents: IntArray, node_risk: FloatArray, path_risk: FloatArray, depth: IntArray
+    ) -> IntArray:
+        k = states.shape[0]
+        idx = np.arange(self.n, self.n + k)
+        self.state[idx, :6] = states
+        self.state[idx, 6] = np.cos(states[:, 2])
+        self.state[idx, 7] = np.sin(states[:, 2])
+        self.parent[idx] = parents
+        self.depth[idx] = depth
+        self.node_risk[idx] = node_risk
+        self.path_risk[idx] = path_risk
+        self.tried[idx] = False
+        self.n += k
+        return idx
+
+    def keep(self, mask: np.ndarray) -> None:
+        """Keep the nodes where ``mask`` holds (a subtree with its root first), renumbered in order."""
+        old = np.flatnonzero(mask[: self.n])
+        remap = np.full(self.n, -1, dtype=np.int64)
+        remap[old] = np.arange(old.size)
+        k = old.size
+        self.state[:k] = self.state[old]
+        parents = self.parent[old]
+        self.parent[:k] = np.where(parents >= 0, remap[np.maximum(parents, 0)], -1)
+        self.depth[:k] = self.depth[old] - self.depth[old[0]]
+        self.node_risk[:k] = self.node_risk[old]
+        self.path_risk[:k] = self.path_risk[old]
+        self.tried[:k] = self.tried[old]
+        self.is_open[:k] = self.is_open[old]
+        self.n = k
+        self.parent[0] = -1
+
+    def subtree_mask(self, root: int) -> np.ndarray:
+        keep = np.zeros(self.n, dtype=bool)
+        keep[root] = True
+        depth = self.depth[: self.n]
+        for d in range(int(depth[root]) + 1, int(depth.max()) + 1):
+            level = np.flatnonzero(depth == d)
+            keep[level] = keep[self.parent[level]]
+        return keep
+
+    def branch(self, node: int) -> list[int]:
+        out = []
+        while node >= 0:
+            out.append(node)
+            node = int(self.parent[node])
+        return out[::-1]
+
+
+class RiskRRT:
+    """The planner; implements :class:`~wheelchair_assist.planning.Planner`.
+
+    ``seed`` makes the tree reproducible: with only the node budget set (no ``time_cap_s``), the same
+    seed and the same requests give the same trees and paths.
+    """
+
+    def __init__(
+        self,
+        cfg: PlannerConfig | None = None,
+        chair: ChairConfig | None = None,
+        social: SocialConfig | None = None,
+        *,
+        seed: int | np.random.Generator | None = None,
+    ) -> None:
+        self.cfg = cfg if cfg is not None else PlannerConfig()
+        self.chair = chair if chair is not None else ChairConfig()
+        self.social = social if social is not None else SocialConfig()
+        self.footprint: Footprint = self.chair.footprint
+        self._n_controls = self.cfg.n_v * self.cfg.n_omega
+        self._tree = _Tree(self.cfg.max_nodes, self._n_controls)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self._goal: FloatArray | None = None
+        self._branch: list[int] = []
+        self._best = -1
+        self.risk_model: RiskModel | None = None
+        self.last_diagnostics = PlanDiagnostics()
+
+    # -- Planner protocol ---------------------------------------------------------------------------
+
+    def reset(self, seed: int | np.random.Generator | None = None) -> None:
+        """Drop the tree; reseed when ``seed`` is given."""
+        if seed is not None:
+            self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self._tree.n = 0
+        self._goal = None
+        self._branch = []
+        self._best = -1
+
+    def plan(self, request: PlanRequest) -> PlanResult:
+        start = time.perf_counter()
+        cfg = self.cfg
+        pose = np.asarray(request.pose, dtype=float).reshape(3)
+        goal = np.asarray(request.goal, dtype=float).reshape(3)
+        v0, w0 = (float(request.velocity[0]), float(request.velocity[1]))
+        if not (np.isfinite(pose).all() and np.isfinite(goal).all() and math.isfinite(v0) and math.isfinite(w0)):
+            return PlanResult(None, PlanStatus.FAILED, 1.0, PlanDiagnostics(stop_reason=StopReason.NOT_RUN))
+        rebuilt = self._reroot_or_rebuild(request.t, pose, (v0, w0), goal)
+        root = self._tree.state[0]
+        self.risk_model = RiskModel(
+            request.scene, self.footprint, cfg, self.social, center=pose, root=(root[0], root[1], root[5])
+        )
+        self._refresh_risks()
+        self._best = self._select_best(goal)
+        grown, reason = self._grow(goal, start)
+        best = self._select_best(goal)
+        tree = self._tree
+        elapsed = time.perf_counter() - start
+        if best <= 0:
+            self._branch = [0] if tree.n else []
+            diag = PlanDiagnostics(tree.n, grown, 1.0, reason, elapsed, rebuilt)
+            self.last_diagnostics = diag
+            return PlanResult(None, PlanStatus.NO_PATH, 1.0, diag)
+        branch = tree.branch(best)
+        self._branch = branch
+        self._best = best
+        path = self._branch_path(branch)
+        dist = math.hypot(tree.state[best, 0] - goal[0], tree.state[best, 1] - goal[1])
+        status = PlanStatus.REACHED if dist <= cfg.goal_tolerance else PlanStatus.PARTIAL
+        risk = float(tree.path_risk[best])
+        diag = PlanDiagnostics(tree.n, grown, risk, reason, elapsed, rebuilt)
+        self.last_diagnostics = diag
+        return PlanResult(path, status, risk, diag)
+
+    # -- introspection ------------------------------------------------------------------------------
+
+    @property
+    def size(self) -> int:
+        return self._tree.n
+
+    def nodes(self) -> FloatArray:
+        """``(N, 6)`` node states ``(x, y, theta, v, omega, t)``."""
+        return self._tree.state[: self._tree.n, :6].copy()
+
+    def node_parents(self) -> IntArray:
+        return self._tree.parent[: self._tree.n].copy()
+
+    def node_risks(self) -> tuple[FloatArray, FloatArray]:
+        """``(N,)`` node risks and path risks."""
+        return self._tree.node_risk[: self._tree.n].copy(), self._tree.path_risk[: self._tree.n].copy()
+
+    def edges(self) -> FloatArray:
+        """The tree as segments ``(N - 1, 4)`` from parent to child (for display)."""
+        t = self._tree
+        if t.n < 2:
+            return np.zeros((0, 4))
+        child = np.arange(1, t.n)
+        p = t.parent[child]
+        return np.concatenate([t.state[p, :2], t.state[child, :2]], axis=1)
+
+    # -- the cycle ----------------------------------------------------------------------------------
+
+    def _reroot_or_rebuild(self, now: float, pose: FloatArray, velocity: tuple[float, float], goal: FloatArray) -> bool:
+        tree = self._tree
+        cfg = self.cfg
+        goal_changed = self._goal is None or float(np.hypot(*(self._goal[:2] - goal[:2]))) > 1e-6
+        rebuild = tree.n == 0 or goal_changed or len(self._branch) < 1
+        if not rebuild:
+            branch = np.array(self._branch)
+            times = tree.state[branch, 5]
+            k = int(np.searchsorted(times, now + 1e-9, side="right") - 1)
+            k = max(0, k)
+            root = int(branch[k])
+            ref = integrate_arc(tree.state[root, :3], *self._next_control(branch, k), max(0.0, now - times[k]))
+            if math.hypot(ref[0] - pose[0], ref[1] - pose[1]) > cfg.off_path_tolerance or now - times[k] > cfg.dt * 2:
+                rebuild = True
+            else:
+                if root != 0:
+                    tree.keep(tree.subtree_mask(root))
+                self._branch = [0]
+        self._goal = goal.copy()
+        if rebuild:
+            tree.n = 0
+            state = np.array([[pose[0], pose[1], pose[2], velocity[0], velocity[1], now]])
+            tree.add(state, np.array([-1]), np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64))
+            self._branch = [0]
+        return rebuild
+
+    def _next_control(self, branch: np.ndarray, k: int) -> tuple[float, float]:
+        """The control held after ``branch[k]`` (the next node's), or the node's own at the end."""
+        tree = self._tree
+        nxt = int(branch[k + 1]) if k + 1 < len(branch) else int(branch[k])
+        return float(tree.state[nxt, 3]), float(tree.state[nxt, 4])
+
+    def _refresh_risks(self) -> None:
+        """Recompute every node's risk with the newest scene, then the path risks and open flags."""
+        tree = self._tree
+        n = tree.n
+        assert self.risk_model is not None
+        risk = self.risk_model.node_risk(tree.state[:n, :2], tree.state[:n, 5])
+        risk[0] = 0.0  # the chair is where it is: the root carries no risk of its own
+        tree.node_risk[:n] = risk
+        path = tree.path_risk
+        path[0] = 0.0
+        depth = tree.depth[:n]
+        for d in range(1, int(depth.max()) + 1 if n else 1):
+            level = np.flatnonzero(depth == d)
+            path[level] = 1.0 - (1.0 - path[tree.parent[level]]) * (1.0 - risk[level])
+        self._update_open(np.arange(n))
+
+    def _update_open(self, idx: IntArray) -> None:
+        tree = self._tree
+        cfg = self.cfg
+        tree.is_open[idx] = (
+            (~tree.tried[idx].all(axis=1)) & (tree.path_risk[idx] <= cfg.risk_max) & (tree.depth[idx] < cfg.depth)
+        )
+
+    def _grow(self, goal: FloatArray, start: float) -> tuple[int, StopReason]:
+        cfg = self.cfg
+        tree = self._tree
+        chair = self.chair
+        grown = 0
+        half = cfg.window / 2.0
+        n_v, n_w = cfg.n_v, cfg.n_omega
+        n_c = self._n_controls
+        # Nodes that existed when the cycle began are found through a k-d tree (the nearest few by
+        # distance, then the full score); nodes grown during the cycle are scored exhaustively.
+        n_old = tree.n
+        index = cKDTree(tree.state[:n_old, :2]) if n_old > _KD_MIN else None
+        while grown < cfg.node_budget:
+            if tree.n - n_old > _KD_REBUILD:
+                n_old = tree.n
+                index = cKDTree(tree.state[:n_old, :2])
+            k_near = min(_KD_NEIGHBOURS, n_old)
+            if cfg.time_cap_s is not None and time.perf_counter() - start > cfg.time_cap_s:
+                return grown, StopReason.TIME_CAP
+            b = min(cfg.batch, cfg.node_budget - grown)
+            if tree.n + b > tree.capacity:
+                return grown, StopReason.TREE_FULL
+            if not tree.is_open[: tree.n].any():
+                return grown, StopReason.EXHAUSTED
+            # Samples: a window around the best node so far, or the goal.
+            center = tree.state[self._best if 0 <= self._best < tree.n else 0, :2]
+            u = self._rng.random((b, 3))
+            samples = center + (u[:, :2] * 2.0 - 1.0) * half
+            samples[u[:, 2] < cfg.goal_bias] = goal[:2]
+            chosen = self._choose_nodes(samples, index, n_old, k_near)
+            ok = chosen >= 0
+            if not ok.all():
+                samples, chosen = samples[ok], chosen[ok]
+                if chosen.size == 0:
+                    return grown, StopReason.EXHAUSTED
+            # Every control of the chosen nodes and its end pose; each sample takes the untried control
+            # ending closest to it (see _assign_controls for samples that share a node).
+            ns = tree.state[chosen]
+            vg = control_grid(ns[:, 3], chair.a_max, cfg.dt, cfg.v_min, chair.v_max, n_v)
+            wg = control_grid(ns[:, 4], chair.alpha_max, cfg.dt, -chair.omega_max, chair.omega_max, n_w)
+            v_all = np.repeat(vg, n_w, axis=1)  # (K, n_v * n_w), index = i_v * n_w + i_w
+            w_all = np.tile(wg, (1, n_v))
+            ends = integrate_arc(ns[:, None, :3], v_all, w_all, cfg.dt)  # (K, C, 3)
+            d2 = (ends[..., 0] - samples[:, 0:1]) ** 2 + (ends[..., 1] - samples[:, 1:2]) ** 2
+            d2[tree.tried[chosen]] = np.inf
+            assigned = _assign_controls(chosen, d2, n_c)
+            rows = np.flatnonzero(assigned >= 0)
+            if rows.size == 0:
+                continue
+            nodes, c = chosen[rows], assigned[rows]
+            tree.tried[nodes, c] = True
+            new_states = np.column_stack([ends[rows, c], v_all[rows, c], w_all[rows, c], ns[rows, 5] + cfg.dt])
+            assert self.risk_model is not None
+            risk = self.risk_model.node_risk(new_states[:, :2], new_states[:, 5])
+            path_risk = 1.0 - (1.0 - tree.path_risk[nodes]) * (1.0 - risk)
+            idx = tree.add(new_states, nodes, risk, path_risk, tree.depth[nodes] + 1)
+            self._update_open(nodes)
+            self._update_open(idx)
+            grown += idx.size
+            self._best = self._best_of(idx, goal)
+        return grown, StopReason.NODE_BUDGET
+
+    def _score(self, samples: FloatArray, st: FloatArray, path_risk: FloatArray, is_open: np.ndarray) -> FloatArray:
+        """``w_risk * risk + cost-to-go`` of nodes for samples, broadcast over leading dimensions; closed
+        nodes score ``inf``.
+
+        The cost-to-go is the distance to the sample plus ``rotation_weight * (pi / 2) (1 - cos e)``, with
+        ``e`` the node's heading error toward the sample: equal to ``rotation_weight * |e|`` at 0, pi/2 and
+        pi, monotone between, and free of trigonometry in the hot loop (the nodes keep cos and sin of their
+        heading in columns 6-7).
+        """
+        cfg = self.cfg
+        dx = samples[..., 0] - st[..., 0]
+        dy = samples[..., 1] - st[..., 1]
+        dist = np.hypot(dx, dy)
+        cos_err = (dx * st[..., 6] + dy * st[..., 7]) / np.maximum(dist, 1e-9)
+        score = cfg.w_risk * path_risk + dist + (cfg.rotation_weight * np.pi / 2) * (1.0 - cos_err)
+        return np.asarray(np.where(is_open, score, np.inf))
+
+    def _choose_nodes(self, samples: FloatArray, index: cKDTree | None, n_old: int, k_near: int) -> IntArray:
+        """For each sample ``(B, 2)``, the open node minimising :meth:`_score`; -1 when none is open.
+
+        Nodes indexed by the k-d tree (``< n_old``) are searched among the ``k_near`` nearest; the rest
+        exhaustively.
+        """
+        tree = self._tree
+        b = samples.shape[0]
+        best = np.full(b, -1, dtype=np.int64)
+        best_score = np.full(b, np.inf)
+        lo = 0 if index is None else n_old
+        if tree.n > lo:
+            sl = slice(lo, tree.n)
+            sc = self._score(
+                samples[:, None, :], tree.state[None, sl], tree.path_risk[None, sl], tree.is_open[None, sl]
+            )
+            j = np.argmin(sc, axis=1)
+            best_score = sc[np.arange(b), j]
+            best = np.where(np.isfinite(best_score), j + lo, -1)
+        if index is not None:
+            _, near = index.query(samples, k=k_near)
+            near = np.asarray(near).reshape(b, -1)
+            sc = self._score(samples[:, None, :], tree.state[near], tree.path_risk[near], tree.is_open[near])
+            j = np.argmin(sc, axis=1)
+            s_near = sc[np.arange(b), j]
+            better = s_near < best_score
+            best = np.where(better, near[np.arange(b), j], best)
+            best_score = np.where(better, s_near, best_score)
+            lost = ~np.isfinite(best_score)
+            if lost.any():
+                # Every near node is closed: search all old nodes for those samples.
+                sl = slice(0, n_old)
+                sc = self._score(
+                    samples[lost][:, None, :], tree.state[None, sl], tree.path_risk[None, sl], tree.is_open[None, sl]
+                )
+                j = np.argmin(sc, axis=1)
+                found = np.isfinite(sc[np.arange(j.size), j])
+                best[np.flatnonzero(lost)] = np.where(found, j, -1)
+        return best
+
+    def _best_of(self, new: IntArray, goal: FloatArray) -> int:
+        """The best node after adding ``new``: the old best or one of the new ones."""
+        tree = self._tree
+        cand = new[tree.path_risk[new] <= self.cfg.risk_max]
+        if 0 <= self._best < tree.n and tree.path_risk[self._best] <= self.cfg.risk_max:
+            cand = np.concatenate([[self._best], cand])
+        if cand.size == 0:
+            return self._best
+        return int(cand[np.argmin(self.goal_cost(cand, goal))])
+
+    def goal_cost(self, idx: IntArray, goal: FloatArray) -> FloatArray:
+        """``(K,)`` cost of ending a branch at nodes ``idx``: distance to the goal, heading term, risk."""
+        tree = self._tree
+        st = tree.state[idx]
+        dist = np.hypot(st[:, 0] - goal[0], st[:, 1] - goal[1])
+        heading = np.abs(wrap_angle(st[:, 2] - goal[2]))
+        # The heading term matters near the goal only; far away the distance dominates.
+        near = np.exp(-dist / max(self.cfg.goal_tolerance, 1e-3))
+        reached = dist <= self.cfg.goal_tolerance
+        return np.asarray(
+            np.where(reached, 0.0, dist)
+            + self.cfg.rotation_weight * heading * near
+            + self.cfg.w_risk * tree.path_risk[idx]
+            + 1e-3 * (st[:, 5] - tree.state[0, 5])
+        )
+
+    def _select_best(self, goal: FloatArray) -> int:
+        tree = self._tree
+        idx = np.flatnonzero(tree.path_risk[: tree.n] <= self.cfg.risk_max)
+        if idx.size == 0:
+            return 0
+        cost = self.goal_cost(idx, goal)
+        return int(idx[np.argmin(cost)])
+
+    def _branch_path(self, branch: list[int]) -> TimedPath:
+        tree = self._tree
+        st = tree.state[np.array(branch), :6]
+        controls = np.vstack([st[1:, 3:5], st[-1:, 3:5]])
+        rows = np.column_stack([st[:, 5], st[:, :3], controls])
+        return TimedPath.from_rows(rows, risk=float(tree.path_risk[branch[-1]]))
+
+
+__all__ = ["RiskRRT", "control_grid"]

@@ -1,0 +1,80 @@
+"""The risk model: golden values of its probabilities and the prediction of people."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wheelchair_assist.config import PlannerConfig, SocialConfig
+from wheelchair_assist.geometry import Footprint
+from wheelchair_assist.planning import RiskModel, Scene
+from wheelchair_assist.planning.risk import disc_overlap_probability, sample_segments
+from wheelchair_assist.prediction import ConstantVelocityModel, predict_positions, prediction_sigma
+from wheelchair_assist.social import Group, Person, SocialScene
+
+CFG = PlannerConfig()
+
+
+def test_disc_overlap_matches_monte_carlo() -> None:
+    rng = np.random.default_rng(0)
+    for d, s, r in [(0.0, 0.3, 0.7), (1.0, 0.3, 0.7), (1.5, 0.5, 0.7), (0.5, 0.1, 0.7)]:
+        x = rng.normal(size=(200_000, 2)) * s + [d, 0.0]
+        mc = np.mean(np.hypot(*x.T) < r)
+        assert float(disc_overlap_probability(np.array(d), np.array(s), r)) == pytest.approx(mc, abs=4e-3)
+    # Centred: 1 - exp(-r^2 / (2 s^2)).
+    assert float(disc_overlap_probability(np.array(0.0), np.array(0.5), 0.7)) == pytest.approx(1 - math.exp(-0.98))
+
+
+def test_static_risk_golden() -> None:
+    scene = Scene(points=np.array([[1.0, 0.0]]))
+    model = RiskModel(scene, Footprint(0.45), CFG, SocialConfig())
+    r = model.static_risk(np.array([[0.55, 0.0], [0.0, 0.0], [0.45, 0.0]]))
+    assert r[0] == pytest.approx(0.5)  # touching
+    assert r[1] < 1e-20  # 0.55 m away with 5 cm noise
+    assert r[2] == pytest.approx(0.02275, abs=1e-4)  # a 10 cm (2 sigma) gap
+    assert model.static_risk(np.array([[0.65, 0.0]]))[0] == pytest.approx(0.97725, abs=1e-4)  # 10 cm overlap
+    pts = sample_segments(np.array([[0.0, 0.0, 1.0, 0.0]]), 0.25)
+    assert pts.shape == (5, 2) and np.allclose(pts[:, 0], [0, 0.25, 0.5, 0.75, 1.0])
+
+
+def test_escape_from_a_risky_root() -> None:
+    scene = Scene(points=np.array([[0.4, 0.0]]))  # the chair already overlaps an obstacle point
+    model = RiskModel(scene, Footprint(0.45), CFG, SocialConfig(), root=(0.0, 0.0, 0.0))
+    away, deeper = model.node_risk(np.array([[-0.3, 0.0], [0.1, 0.0]]), np.zeros(2))
+    assert away == pytest.approx(0.0, abs=1e-9)
+    assert deeper > 0.5
+
+
+def test_social_risk_is_an_obstacle_inside_the_contour() -> None:
+    person = Person(0.0, 0.0, 0.0)
+    scene = Scene(social=SocialScene((person,)))
+    model = RiskModel(scene, Footprint(0.45), CFG, SocialConfig())
+    # Footprint edge 0.9 m ahead of the person (one sigma_front): f = exp(-1/2) = 0.61 >= tau_s.
+    _, social = model.people_risk(np.array([[1.35, 0.0], [3.0, 0.0]]), np.zeros(2))
+    assert social[0] == pytest.approx(math.exp(-0.5))
+    far_f = math.exp(-(2.55**2) / (2 * 0.81))
+    assert social[1] == pytest.approx(CFG.social_weight * far_f)
+    group_people = (Person(0.0, -0.6, math.pi / 2), Person(0.0, 0.6, -math.pi / 2))
+    g = Group.from_members(group_people, [0, 1], 0.6)
+    gm = RiskModel(Scene(social=SocialScene(group_people, (g,))), Footprint(0.45), CFG, SocialConfig())
+    _, s = gm.people_risk(np.array([[-1.05, 0.0]]), np.zeros(1))  # footprint edge on the group's ring
+    # On the ring the group's field is 0.5 (the members' personal spaces add a little here).
+    assert s[0] == pytest.approx(0.5, abs=2e-3)
+
+
+def test_constant_velocity_prediction() -> None:
+    mu = predict_positions(np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([0.0, 2.0]))
+    assert mu.shape == (2, 2, 2)
+    assert mu[1, 0] == pytest.approx([2.0, 0.0]) and mu[1, 1] == pytest.approx([1.0, 1.0])
+    assert prediction_sigma(np.array([0.0, 1.0]), 0.1, 0.3) == pytest.approx([0.1, math.sqrt(0.01 + 0.09)])
+    assert prediction_sigma(np.array([[2.0]]), 0.1, np.array([0.3, 0.05])).shape == (1, 2)
+    people = (Person(0, 0, 1.0, 0.0, 0.5), Person(2, 0, 1.0, 0.0, 0.0), Person(2, 1, 0.0, 0.0, 0.0))
+    g = Group((1, 2), (2.0, 0.5), 0.5)
+    model = ConstantVelocityModel(SocialScene(people, (g,)), stamp=10.0)
+    assert model.headings == pytest.approx([math.pi / 2, 1.0, 0.0])  # walking: direction of motion
+    pos, sig = model.people_at(np.array([12.0]))
+    assert pos[0, 0] == pytest.approx([0.0, 1.0]) and sig[0, 0] == pytest.approx(math.sqrt(0.01 + 0.36))
+    assert sig[0, 1] == pytest.approx(math.sqrt(0.01 + 0.01))  # standing: slower growth
+    assert model.groups_at(np.array([12.0]))[0, 0] == pytest.approx([2.0, 0.5])
