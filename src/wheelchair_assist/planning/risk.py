@@ -185,7 +185,7 @@ class RiskModel:
 
     @property
     def n_obstacle_points(self) -> int:
-        return self._n_points
+        return int(self._n_points)
 
 
 __all__ = ["RiskModel", "disc_overlap_probability", "sample_segments"]
