@@ -237,10 +237,12 @@ class PlannerConfig:
     """RiskRRT (DESIGN 6). Times in s, distances in m.
 
     Walking people's predicted position uncertainty grows at ``prediction_sigma_rate`` (m/s), standing
-    people's at ``prediction_sigma_rate_standing``. ``node_budget`` nodes are grown per cycle;
-    ``time_cap_s`` (optional) also stops a cycle by the wall clock, which makes results depend on the
+    people's at ``prediction_sigma_rate_standing``, up to ``prediction_sigma_max`` (m).
+    ``node_budget`` nodes are grown per cycle; ``time_cap_s`` (optional) also stops a cycle by the wall clock, which makes results depend on the
     machine. ``batch`` samples are drawn and expanded together (1 gives the strictly sequential
     algorithm). ``social_weight`` scales the disturbance risk outside the social contours.
+    At most ``keep_nodes`` nodes are kept from one cycle to the next (the shallowest ones), which
+    bounds the cost of refreshing their risks. ``stop_at_goal`` ends a cycle as soon as a node within ``goal_tolerance`` of the goal is grown.
     """
 
     dt: float = 0.3
@@ -253,17 +255,21 @@ class PlannerConfig:
     goal_bias: float = 0.02
     node_budget: int = 500
     max_nodes: int = 20000
+    keep_nodes: int = 2500
     time_cap_s: float | None = None
-    batch: int = 16
+    batch: int = 32
+    stop_at_goal: bool = False
     risk_max: float = 0.3
     goal_tolerance: float = 0.3
     off_path_tolerance: float = 0.3
     obstacle_sigma: float = 0.05
     person_radius: float = 0.25
     prediction_sigma0: float = 0.1
-    prediction_sigma_rate: float = 0.3
+    prediction_sigma_rate: float = 0.2
     prediction_sigma_rate_standing: float = 0.05
-    social_weight: float = 0.05
+    prediction_sigma_max: float = 0.8
+    social_weight: float = 0.01
+    social_margin: float = 0.05
     v_min: float = -0.1
     grid_resolution: float = 0.05
     grid_size: float = 12.0
@@ -279,6 +285,7 @@ class PlannerConfig:
             "person_radius",
             "grid_resolution",
             "grid_size",
+            "prediction_sigma_max",
         )
         _non_negative(
             self,
@@ -288,8 +295,9 @@ class PlannerConfig:
             "prediction_sigma_rate",
             "prediction_sigma_rate_standing",
             "social_weight",
+            "social_margin",
         )
-        _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "batch")
+        _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "keep_nodes", "batch")
         _unit_interval(self, "goal_bias")
         _unit_interval(self, "risk_max", open_low=True)
         if self.time_cap_s is not None:

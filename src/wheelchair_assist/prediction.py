@@ -24,11 +24,17 @@ def predict_positions(positions: FloatArray, velocities: FloatArray, horizons: F
     return np.asarray(p[None, :, :] + tau[:, None, None] * v[None, :, :])
 
 
-def prediction_sigma(horizons: FloatArray, sigma0: float, rate: FloatArray | float) -> FloatArray:
-    """Position standard deviation (m) at horizons ``tau``: ``sqrt(sigma0^2 + (rate tau)^2)``; ``rate``
-    (m/s) broadcasts against ``horizons`` (e.g. ``(T, 1)`` horizons and ``(P,)`` rates give ``(T, P)``)."""
+def prediction_sigma(
+    horizons: FloatArray, sigma0: float, rate: FloatArray | float, sigma_max: float = np.inf
+) -> FloatArray:
+    """Position standard deviation (m) at horizons ``tau``: ``min(sqrt(sigma0^2 + (rate tau)^2), sigma_max)``;
+    ``rate`` (m/s) broadcasts against ``horizons`` (``(T, 1)`` horizons and ``(P,)`` rates give ``(T, P)``).
+
+    The cap keeps a far prediction from spreading a person's risk over the whole scene: beyond a few
+    seconds the constant-velocity model says little, and the planner re-plans long before."""
     tau = np.maximum(np.asarray(horizons, dtype=float), 0.0)
-    return np.asarray(np.sqrt(sigma0 * sigma0 + (np.asarray(rate, dtype=float) * tau) ** 2))
+    sigma = np.sqrt(sigma0 * sigma0 + (np.asarray(rate, dtype=float) * tau) ** 2)
+    return np.asarray(np.minimum(sigma, sigma_max))
 
 
 class ConstantVelocityModel:
@@ -38,7 +44,7 @@ class ConstantVelocityModel:
     ``moving_speed`` (m/s) keep their observed heading.
     """
 
-    __slots__ = ("_group_velocity", "_headings", "_rates", "moving_speed", "scene", "sigma0", "stamp")
+    __slots__ = ("_group_velocity", "_headings", "_rates", "moving_speed", "scene", "sigma0", "sigma_max", "stamp")
 
     def __init__(
         self,
@@ -48,7 +54,9 @@ class ConstantVelocityModel:
         rate: float = 0.3,
         rate_standing: float = 0.05,
         moving_speed: float = 0.1,
+        sigma_max: float = np.inf,
     ) -> None:
+        self.sigma_max = sigma_max
         self.scene = scene
         self.stamp = stamp
         self.sigma0 = sigma0
@@ -83,7 +91,7 @@ class ConstantVelocityModel:
         """People's mean positions ``(T, P, 2)`` and standard deviations ``(T, P)`` at absolute ``times``."""
         tau = np.asarray(times, dtype=float).reshape(-1) - self.stamp
         mu = predict_positions(self.scene.poses[:, :2], self.scene.velocities, tau)
-        return mu, prediction_sigma(tau[:, None], self.sigma0, self._rates[None, :])
+        return mu, prediction_sigma(tau[:, None], self.sigma0, self._rates[None, :], self.sigma_max)
 
     def groups_at(self, times: FloatArray) -> FloatArray:
         """Group centres ``(T, G, 2)`` at absolute ``times``."""

@@ -12,6 +12,7 @@ from typing import Any
 #: name -> (module, one-line description)
 BENCHMARKS: dict[str, tuple[str, str]] = {
     "step": ("wheelchair_assist.bench.step", "one Assistant control step, 10 people, 683-beam scan"),
+    "planner": ("wheelchair_assist.bench.planner", "RiskRRT vs OMPL control RRT: nodes/s, time to goal, cycle cost"),
 }
 
 

@@ -42,6 +42,7 @@ class StopReason(enum.Enum):
     TIME_CAP = "time_cap"
     TREE_FULL = "tree_full"
     EXHAUSTED = "exhausted"  # no open node left to expand
+    GOAL_REACHED = "goal_reached"  # a node reached the goal and the planner was asked to stop there
     NOT_RUN = "not_run"
 
 

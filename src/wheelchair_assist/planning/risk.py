@@ -12,7 +12,9 @@ Three kinds of risk, combined per node as ``1 - prod(1 - p)``:
   the two discs overlap is exact: ``P(|X - c| <= R)`` for ``X ~ N(mu, sigma^2 I)``, a non-central
   chi-square CDF with 2 degrees of freedom.
 - **social** (risk of disturbance): the social field ``f`` of the predicted people and groups, taken
-  at the footprint's point nearest each person or group centre. Inside a contour (``f >= tau_s``)
+  at the footprint's boundary facing each person (the nearest point and 45 degrees to either side,
+  for the anisotropic personal space) or nearest each group centre, with the footprint inflated by
+  ``social_margin`` for what lies between those points and between nodes. Inside a contour (``f >= tau_s``)
   the space is an obstacle with occupancy ``f``; outside it is a disturbance of weight
   ``social_weight * f``. This makes personal and interaction spaces obstacles, as the paper asks,
   while a path may pass near them at a small cost.
@@ -34,7 +36,7 @@ from scipy.special import chndtr, erfc
 
 from ..config import PlannerConfig, SocialConfig
 from ..geometry import FloatArray, Footprint, point_segment_distances
-from ..prediction import ConstantVelocityModel
+from ..prediction import ConstantVelocityModel, prediction_sigma
 from ..social import group_sigma
 from .base import Scene
 
@@ -58,6 +60,10 @@ def disc_overlap_probability(distance: FloatArray, sigma: FloatArray, radius: fl
     sig = np.maximum(np.asarray(sigma, dtype=float), 1e-6)
     d = np.asarray(distance, dtype=float)
     return np.asarray(chndtr((radius / sig) ** 2, 2.0, (d / sig) ** 2))
+
+
+_FAN = np.radians([-45.0, 0.0, 45.0])
+_FAN_COS, _FAN_SIN = np.cos(_FAN), np.sin(_FAN)
 
 
 def _beyond(p: FloatArray, p_root: float) -> FloatArray:
@@ -104,6 +110,7 @@ class RiskModel:
             cfg.prediction_sigma0,
             cfg.prediction_sigma_rate,
             cfg.prediction_sigma_rate_standing,
+            sigma_max=cfg.prediction_sigma_max,
         )
         self._rates = self.prediction.sigma_rates
         sc = scene.social
@@ -146,29 +153,44 @@ class RiskModel:
             mu = self._positions[None, :, :] + tau[:, None, None] * self._velocities[None, :, :]  # (K, P, 2)
             rel = mu - xy[:, None, :]
             dist = np.hypot(rel[..., 0], rel[..., 1])
-            sigma = np.sqrt(self.cfg.prediction_sigma0**2 + (self._rates[None, :] * tau[:, None]) ** 2)
-            p_each = disc_overlap_probability(dist, sigma, self.radius + self.cfg.person_radius)
+            sigma = prediction_sigma(
+                tau[:, None], self.cfg.prediction_sigma0, self._rates[None, :], self.cfg.prediction_sigma_max
+            )
+            reach = self.radius + self.cfg.person_radius
+            # Beyond 5 sigma past contact the probability is below 1e-5: only nearer pairs are computed.
+            near = dist < reach + 5.0 * sigma
+            p_each = np.zeros_like(dist)
+            if near.any():
+                sig_b = np.broadcast_to(sigma, dist.shape)
+                p_each[near] = disc_overlap_probability(dist[near], sig_b[near], reach)
             p_coll = 1.0 - np.prod(1.0 - p_each, axis=1)
-            # The footprint's point nearest the person, in the person's frame.
-            reach = np.minimum(self.radius, dist)
+            # The personal space at the footprint's boundary facing the person: at the point nearest them
+            # and 45 degrees to either side (the anisotropic field can peak off that axis), in their frame.
             with np.errstate(invalid="ignore", divide="ignore"):
-                scale = np.where(dist > 0, reach / dist, 0.0)
-            qx = -rel[..., 0] * (1.0 - scale)
-            qy = -rel[..., 1] * (1.0 - scale)
-            u = self._cos_h * qx + self._sin_h * qy
-            w = -self._sin_h * qx + self._cos_h * qy
+                ux = np.where(dist > 0, rel[..., 0] / dist, 1.0)[..., None]
+                uy = np.where(dist > 0, rel[..., 1] / dist, 0.0)[..., None]
+            r_soc = self.radius + self.cfg.social_margin
+            bx = r_soc * (ux * _FAN_COS - uy * _FAN_SIN)  # (K, P, 3), chair centre to boundary point
+            by = r_soc * (ux * _FAN_SIN + uy * _FAN_COS)
+            qx = bx - rel[..., 0:1]  # person to boundary point
+            qy = by - rel[..., 1:2]
+            ch, sh = self._cos_h[:, None], self._sin_h[:, None]
+            u = ch * qx + sh * qy
+            w = -sh * qx + ch * qy
             su = np.where(u >= 0.0, c.sigma_front, c.sigma_rear)
             sw = np.full_like(su, c.sigma_side)
             if self._isotropic.any():
-                su = np.where(self._isotropic, c.sigma_front, su)
-                sw = np.where(self._isotropic, c.sigma_front, sw)
-            f = np.exp(-(u * u / (2.0 * su * su) + w * w / (2.0 * sw * sw)))
+                iso = self._isotropic[:, None]
+                su = np.where(iso, c.sigma_front, su)
+                sw = np.where(iso, c.sigma_front, sw)
+            f = np.exp(-(u * u / (2.0 * su * su) + w * w / (2.0 * sw * sw))).max(axis=2)
+            f = np.where(dist <= r_soc, 1.0, f)  # the person is inside the (inflated) footprint
             f_max = f.max(axis=1)
         if self._n_groups:
             centers = self._group_centers[None, :, :] + tau[:, None, None] * self._group_velocity[None, :, :]
             rel = centers - xy[:, None, :]
             dist = np.hypot(rel[..., 0], rel[..., 1])
-            gap = np.maximum(dist - self.radius, 0.0)
+            gap = np.maximum(dist - self.radius - self.cfg.social_margin, 0.0)
             fg = np.exp(-(gap * gap) / (2.0 * self._group_sigma**2))
             f_max = np.maximum(f_max, fg.max(axis=1))
         p_social = np.where(f_max >= c.tau_s, f_max, self.cfg.social_weight * f_max)

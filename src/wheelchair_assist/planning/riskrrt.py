@@ -60,37 +60,40 @@ def control_grid(value: FloatArray, rate: float, dt: float, low: float, high: fl
     return np.asarray(grid)
 
 
-def _assign_controls(chosen: IntArray, d2: FloatArray, n_controls: int, rounds: int = 3) -> IntArray:
+def _assign_controls(chosen: IntArray, d2: FloatArray, n_controls: int) -> IntArray:
     """Give each sample the untried control of its chosen node whose end is closest to it.
 
     ``chosen (K,)`` are the samples' nodes and ``d2 (K, C)`` the squared distances from each control's end
-    pose to the sample (``inf`` for tried controls). When samples share a node and a control, the first
-    keeps it and the others take their next-closest control, for up to ``rounds`` rounds; a sample left
-    without a control gets -1.
+    pose to the sample (``inf`` for tried controls). The r-th sample on a node takes its r-th closest
+    control, so that samples sharing a node spread over its controls; when two still pick the same
+    control of the same node the first keeps it. A sample left without a control gets -1.
     """
     k = chosen.size
-    d2 = d2.copy()
-    assigned = np.full(k, -1, dtype=np.int64)
-    same_node = (chosen[:, None] == chosen[None, :]).astype(np.int64)
+    order = np.argsort(chosen, kind="stable")
+    sorted_nodes = chosen[order]
+    starts = np.flatnonzero(np.concatenate([[True], sorted_nodes[1:] != sorted_nodes[:-1]]))
+    group = np.cumsum(np.concatenate([[False], sorted_nodes[1:] != sorted_nodes[:-1]]))
+    rank = np.empty(k, dtype=np.int64)
+    rank[order] = np.arange(k) - starts[group]
+    ranked = np.argsort(d2, axis=1, kind="stable")
     rows = np.arange(k)
-    for _ in range(rounds):
-        pending = assigned < 0
-        c = np.argmin(d2, axis=1)
-        candidate = pending & np.isfinite(d2[rows, c])
-        if not candidate.any():
-            break
-        keys = np.where(candidate, chosen * n_controls + c, -1 - rows)
-        _, first = np.unique(keys, return_index=True)
-        win = np.zeros(k, dtype=bool)
-        win[first] = True
-        win &= candidate
-        assigned[win] = c[win]
-        won = np.zeros((k, n_controls), dtype=np.int64)
-        won[rows[win], c[win]] = 1
-        d2[(same_node @ won) > 0] = np.inf
-        if (assigned >= 0).all():
-            break
-    return assigned
+    c = ranked[rows, np.minimum(rank, n_controls - 1)]
+    ok = (rank < n_controls) & np.isfinite(d2[rows, c])
+    keys = np.where(ok, chosen * n_controls + c, -1 - rows)
+    _, first = np.unique(keys, return_index=True)
+    win = np.zeros(k, dtype=bool)
+    win[first] = True
+    return np.asarray(np.where(win & ok, c, -1))
+
+
+def _shallowest(depth: IntArray, mask: np.ndarray, limit: int) -> np.ndarray:
+    """The nodes of ``mask`` down to the deepest level that keeps at most ``limit`` of them (a subtree stays
+    a subtree: a node's parent is never deeper)."""
+    counts = np.bincount(depth[mask])
+    cum = np.cumsum(counts)
+    levels = np.flatnonzero(cum <= limit)
+    max_depth = int(levels[-1]) if levels.size else 0
+    return np.asarray(depth <= max_depth)
 
 
 class _Tree:
@@ -99,7 +102,8 @@ class _Tree:
     def __init__(self, capacity: int, n_controls: int) -> None:
         self.capacity = capacity
         self.n_controls = n_controls
-        self.state = np.zeros((capacity, 8))  # x, y, theta, v, omega, t, cos(theta), sin(theta)
+        # Column-major: the hot loops read whole columns (x, y, cos, sin) of many nodes.
+        self.state = np.zeros((capacity, 8), order="F")  # x, y, theta, v, omega, t, cos(theta), sin(theta)
         self.parent = np.full(capacity, -1, dtype=np.int64)
         self.depth = np.zeros(capacity, dtype=np.int64)
         self.node_risk = np.zeros(capacity)
@@ -225,8 +229,7 @@ class RiskRRT:
         self._branch = branch
         self._best = best
         path = self._branch_path(branch)
-        dist = math.hypot(tree.state[best, 0] - goal[0], tree.state[best, 1] - goal[1])
-        status = PlanStatus.REACHED if dist <= cfg.goal_tolerance else PlanStatus.PARTIAL
+        status = PlanStatus.REACHED if self._reached(best, goal) else PlanStatus.PARTIAL
         risk = float(tree.path_risk[best])
         diag = PlanDiagnostics(tree.n, grown, risk, reason, elapsed, rebuilt)
         self.last_diagnostics = diag
@@ -275,8 +278,11 @@ class RiskRRT:
             if math.hypot(ref[0] - pose[0], ref[1] - pose[1]) > cfg.off_path_tolerance or now - times[k] > cfg.dt * 2:
                 rebuild = True
             else:
-                if root != 0:
-                    tree.keep(tree.subtree_mask(root))
+                mask = tree.subtree_mask(root) if root != 0 else np.ones(tree.n, dtype=bool)
+                if np.count_nonzero(mask) > cfg.keep_nodes:
+                    mask &= _shallowest(tree.depth[: tree.n], mask, cfg.keep_nodes)
+                if root != 0 or not mask.all():
+                    tree.keep(mask)
                 self._branch = [0]
         self._goal = goal.copy()
         if rebuild:
@@ -375,11 +381,17 @@ class RiskRRT:
             self._update_open(idx)
             grown += idx.size
             self._best = self._best_of(idx, goal)
+            if cfg.stop_at_goal and self._reached(self._best, goal):
+                return grown, StopReason.GOAL_REACHED
         return grown, StopReason.NODE_BUDGET
 
-    def _score(self, samples: FloatArray, st: FloatArray, path_risk: FloatArray, is_open: np.ndarray) -> FloatArray:
-        """``w_risk * risk + cost-to-go`` of nodes for samples, broadcast over leading dimensions; closed
-        nodes score ``inf``.
+    def _reached(self, node: int, goal: FloatArray) -> bool:
+        st = self._tree.state[node]
+        return node > 0 and math.hypot(st[0] - goal[0], st[1] - goal[1]) <= self.cfg.goal_tolerance
+
+    def _score(self, samples: FloatArray, nodes: IntArray | slice) -> FloatArray:
+        """``(B, M)`` score ``w_risk * risk + cost-to-go`` of ``nodes`` (a slice, or ``(B, M)`` indices) for
+        ``samples (B, 2)``; closed nodes score ``inf``.
 
         The cost-to-go is the distance to the sample plus ``rotation_weight * (pi / 2) (1 - cos e)``, with
         ``e`` the node's heading error toward the sample: equal to ``rotation_weight * |e|`` at 0, pi/2 and
@@ -387,12 +399,21 @@ class RiskRRT:
         heading in columns 6-7).
         """
         cfg = self.cfg
-        dx = samples[..., 0] - st[..., 0]
-        dy = samples[..., 1] - st[..., 1]
-        dist = np.hypot(dx, dy)
-        cos_err = (dx * st[..., 6] + dy * st[..., 7]) / np.maximum(dist, 1e-9)
-        score = cfg.w_risk * path_risk + dist + (cfg.rotation_weight * np.pi / 2) * (1.0 - cos_err)
-        return np.asarray(np.where(is_open, score, np.inf))
+        st = self._tree.state
+        k = cfg.rotation_weight * np.pi / 2
+        x, y, c, s = st[nodes, 0], st[nodes, 1], st[nodes, 6], st[nodes, 7]
+        risk, is_open = self._tree.path_risk[nodes], self._tree.is_open[nodes]
+        dx = samples[:, 0:1] - x
+        dy = samples[:, 1:2] - y
+        dist = np.sqrt(dx * dx + dy * dy)
+        proj = dx * c
+        proj += dy * s
+        proj /= np.maximum(dist, 1e-9)
+        score = dist
+        score -= k * proj
+        score += cfg.w_risk * risk + k
+        score[~np.broadcast_to(is_open, score.shape)] = np.inf
+        return score
 
     def _choose_nodes(self, samples: FloatArray, index: cKDTree | None, n_old: int, k_near: int) -> IntArray:
         """For each sample ``(B, 2)``, the open node minimising :meth:`_score`; -1 when none is open.
@@ -406,17 +427,14 @@ class RiskRRT:
         best_score = np.full(b, np.inf)
         lo = 0 if index is None else n_old
         if tree.n > lo:
-            sl = slice(lo, tree.n)
-            sc = self._score(
-                samples[:, None, :], tree.state[None, sl], tree.path_risk[None, sl], tree.is_open[None, sl]
-            )
+            sc = self._score(samples, slice(lo, tree.n))
             j = np.argmin(sc, axis=1)
             best_score = sc[np.arange(b), j]
             best = np.where(np.isfinite(best_score), j + lo, -1)
         if index is not None:
             _, near = index.query(samples, k=k_near)
             near = np.asarray(near).reshape(b, -1)
-            sc = self._score(samples[:, None, :], tree.state[near], tree.path_risk[near], tree.is_open[near])
+            sc = self._score(samples, near)
             j = np.argmin(sc, axis=1)
             s_near = sc[np.arange(b), j]
             better = s_near < best_score
@@ -425,10 +443,7 @@ class RiskRRT:
             lost = ~np.isfinite(best_score)
             if lost.any():
                 # Every near node is closed: search all old nodes for those samples.
-                sl = slice(0, n_old)
-                sc = self._score(
-                    samples[lost][:, None, :], tree.state[None, sl], tree.path_risk[None, sl], tree.is_open[None, sl]
-                )
+                sc = self._score(samples[lost], slice(0, n_old))
                 j = np.argmin(sc, axis=1)
                 found = np.isfinite(sc[np.arange(j.size), j])
                 best[np.flatnonzero(lost)] = np.where(found, j, -1)
