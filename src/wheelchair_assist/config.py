@@ -238,11 +238,13 @@ class PlannerConfig:
 
     Walking people's predicted position uncertainty grows at ``prediction_sigma_rate`` (m/s), standing
     people's at ``prediction_sigma_rate_standing``, up to ``prediction_sigma_max`` (m).
-    ``node_budget`` nodes are grown per cycle; ``time_cap_s`` (optional) also stops a cycle by the wall clock, which makes results depend on the
-    machine. ``batch`` samples are drawn and expanded together (1 gives the strictly sequential
-    algorithm). ``social_weight`` scales the disturbance risk outside the social contours.
-    At most ``keep_nodes`` nodes are kept from one cycle to the next (the shallowest ones), which
-    bounds the cost of refreshing their risks. ``stop_at_goal`` ends a cycle as soon as a node within ``goal_tolerance`` of the goal is grown.
+    ``node_budget`` nodes are grown per cycle; ``time_cap_s`` (optional) also stops a cycle by the wall
+    clock, which makes results depend on the machine. ``batch`` samples are drawn and expanded together
+    (1 gives the strictly sequential algorithm). ``social_weight`` scales the disturbance risk outside the
+    social contours, and ``social_margin`` inflates the footprint for the social field. At most
+    ``keep_nodes`` nodes are kept from one cycle to the next (the shallowest ones), which bounds the cost
+    of refreshing their risks. ``stop_at_goal`` ends a cycle as soon as a node within ``goal_tolerance``
+    of the goal is grown.
     """
 
     dt: float = 0.3

@@ -233,7 +233,7 @@ class _OmplPeer:
         self.si = si
         gx, gy = float(GOAL[0]), float(GOAL[1])
 
-        class _Region(ob.GoalRegion):  # type: ignore[misc, name-defined]
+        class _Region(ob.GoalRegion):  # type: ignore[misc]
             def __init__(self, si_: Any) -> None:
                 super().__init__(si_)
                 self.setThreshold(goal_radius)
@@ -332,7 +332,10 @@ def run(quick: bool = False) -> dict[str, Any]:
     peer_ttg = peer_time_to_goal(world10, repeats, limit)
     return {
         "benchmark": "planner",
-        "world": "corridor (2.4 m) turning right into a hallway; 683-beam scan; start 4 m before the corner, goal 3 m into the hallway",
+        "world": (
+            "corridor (2.4 m) turning right into a hallway; 683-beam scan; "
+            "start 4 m before the corner, goal 3 m into the hallway"
+        ),
         "people": 10,
         "ours_nodes_per_s": ours_rate,
         "ours_share_within_risk_max": ours_safe,
