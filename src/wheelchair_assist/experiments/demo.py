@@ -1,8 +1,8 @@
 """The built-in demonstration: a scripted pass along a wall and past a standing person.
 
 The chair starts 0.75 m (footprint to wall) from a wall, drives straight ahead with the stick held
-forward, passes a person standing beside the line, and the assistance (proposed policy, direct
-planner) rises and falls with ``d_A``. It prints ``d_A``, ``alpha_v`` and ``alpha_omega`` over time.
+forward, drifts toward a person standing beside the line, and the assistance (proposed policy,
+RiskRRT) rises and falls with ``d_A`` and steers around the person's space. It prints ``d_A``, ``alpha_v`` and ``alpha_omega`` over time.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 from ..assistant import Assistant, AssistOutput, Observation
 from ..config import AssistantConfig
 from ..geometry import integrate_arc
-from ..planning import DirectPlanner
+from ..planning import RiskRRT
 from ..social import Person
 
 
@@ -38,7 +38,7 @@ class DemoTrace:
 def run_demo(duration: float = 14.0, seed: int = 0, policy: str = "proposed") -> DemoTrace:
     """Run the scripted pass and return its trace (the chair moves by exact arcs at 20 Hz)."""
     cfg = AssistantConfig().with_policy(policy)
-    assistant = Assistant(cfg, DirectPlanner(cfg.chair), rng=seed)
+    assistant = Assistant(cfg, RiskRRT(cfg.planner, cfg.chair, cfg.social), rng=seed)
     wall = np.array([[-2.0, 1.2, 14.0, 1.2], [14.0, 1.2, 14.0, -3.0]])
     person = (6.0, -0.9, np.pi / 2)
     people = [Person(*person)]

@@ -166,25 +166,27 @@ class RiskModel:
             p_coll = 1.0 - np.prod(1.0 - p_each, axis=1)
             # The personal space at the footprint's boundary facing the person: at the point nearest them
             # and 45 degrees to either side (the anisotropic field can peak off that axis), in their frame.
-            with np.errstate(invalid="ignore", divide="ignore"):
-                ux = np.where(dist > 0, rel[..., 0] / dist, 1.0)[..., None]
-                uy = np.where(dist > 0, rel[..., 1] / dist, 0.0)[..., None]
+            # Pairs farther than 4 sigma_front (f < 3e-4) are left at 0.
             r_soc = self.radius + self.cfg.social_margin
-            bx = r_soc * (ux * _FAN_COS - uy * _FAN_SIN)  # (K, P, 3), chair centre to boundary point
-            by = r_soc * (ux * _FAN_SIN + uy * _FAN_COS)
-            qx = bx - rel[..., 0:1]  # person to boundary point
-            qy = by - rel[..., 1:2]
-            ch, sh = self._cos_h[:, None], self._sin_h[:, None]
-            u = ch * qx + sh * qy
-            w = -sh * qx + ch * qy
-            su = np.where(u >= 0.0, c.sigma_front, c.sigma_rear)
-            sw = np.full_like(su, c.sigma_side)
-            if self._isotropic.any():
-                iso = self._isotropic[:, None]
-                su = np.where(iso, c.sigma_front, su)
-                sw = np.where(iso, c.sigma_front, sw)
-            f = np.exp(-(u * u / (2.0 * su * su) + w * w / (2.0 * sw * sw))).max(axis=2)
-            f = np.where(dist <= r_soc, 1.0, f)  # the person is inside the (inflated) footprint
+            f = np.zeros_like(dist)
+            kk, pp = np.nonzero(dist < r_soc + 4.0 * max(c.sigma_front, c.sigma_rear, c.sigma_side))
+            if kk.size:
+                d_near = dist[kk, pp][:, None]
+                ux = rel[kk, pp, 0][:, None] / np.maximum(d_near, 1e-12)
+                uy = rel[kk, pp, 1][:, None] / np.maximum(d_near, 1e-12)
+                qx = r_soc * (ux * _FAN_COS - uy * _FAN_SIN) - rel[kk, pp, 0][:, None]  # person to boundary
+                qy = r_soc * (ux * _FAN_SIN + uy * _FAN_COS) - rel[kk, pp, 1][:, None]
+                ch, sh = self._cos_h[pp][:, None], self._sin_h[pp][:, None]
+                u = ch * qx + sh * qy
+                w = -sh * qx + ch * qy
+                su = np.where(u >= 0.0, c.sigma_front, c.sigma_rear)
+                sw = np.full_like(su, c.sigma_side)
+                if self._isotropic.any():
+                    iso = self._isotropic[pp][:, None]
+                    su = np.where(iso, c.sigma_front, su)
+                    sw = np.where(iso, c.sigma_front, sw)
+                f_pair = np.exp(-(u * u / (2.0 * su * su) + w * w / (2.0 * sw * sw))).max(axis=1)
+                f[kk, pp] = np.where(d_near[:, 0] <= r_soc, 1.0, f_pair)  # person inside the footprint: 1
             f_max = f.max(axis=1)
         if self._n_groups:
             centers = self._group_centers[None, :, :] + tau[:, None, None] * self._group_velocity[None, :, :]

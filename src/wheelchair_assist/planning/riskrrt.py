@@ -34,7 +34,7 @@ from .risk import RiskModel
 _KD_MIN = 64
 _KD_NEIGHBOURS = 8
 # Nodes grown since the k-d tree was built are searched exhaustively; past this many, it is rebuilt.
-_KD_REBUILD = 256
+_KD_REBUILD = 128
 
 
 def control_grid(value: FloatArray, rate: float, dt: float, low: float, high: float, n: int) -> FloatArray:
