@@ -67,6 +67,92 @@ def _cmd_check_config(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---- simulator and experiments (issue 4) ---------------------------------------------------------
+
+
+def _experiment_options(args: argparse.Namespace, scenario: str, frameworks: tuple[str, ...]) -> object:
+    import os
+
+    from .experiments.reproduce import ExperimentOptions
+
+    workers = args.workers if args.workers is not None else max(1, min(2, os.cpu_count() or 1))
+    return ExperimentOptions(
+        scenario=scenario,
+        frameworks=frameworks,
+        user=args.user,
+        planner=args.planner,
+        trials=args.trials,
+        seed=args.seed,
+        workers=workers,
+        out=args.out,
+        data_dir=args.data_dir,
+        timeout=args.timeout,
+        figures=not args.no_figures,
+        animations=not (args.no_animations or args.no_figures),
+    )
+
+
+def _run_and_report(opts: object) -> int:
+    from .experiments.reproduce import ExperimentOptions, run_experiment, summary_lines
+
+    assert isinstance(opts, ExperimentOptions)
+    try:
+        batch, written = run_experiment(opts)
+    except ValueError as exc:
+        if isinstance(exc, ConfigError):
+            raise
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    for line in summary_lines(batch):
+        print(line)
+    for p in written:
+        print(f"wrote {p}")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    frameworks = tuple(f.strip() for f in args.frameworks.split(",") if f.strip())
+    return _run_and_report(_experiment_options(args, "corridor_group", frameworks))
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    policy = args.policy
+    frameworks = ("none", "uniform", "proposed", "confidence") if policy == "all" else tuple(
+        p.strip() for p in policy.split(",") if p.strip()
+    )
+    return _run_and_report(_experiment_options(args, str(args.scenario), frameworks))
+
+
+def _add_batch_options(p: argparse.ArgumentParser, trials: int) -> None:
+    p.add_argument("--trials", type=int, default=trials, help=f"trials per framework (default {trials})")
+    p.add_argument("--seed", type=int, default=0, help="master seed; per-trial seeds derive from it")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: min(2, CPUs))")
+    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder")
+    p.add_argument("--user", default=None, help="impairment: right-weak, left-weak, tremor, lag, none (a+b chains)")
+    p.add_argument("--planner", default=None, help="planner name (default: riskrrt when available, else direct)")
+    p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
+    p.add_argument("--timeout", type=float, default=None, metavar="S", help="shorter trials (s)")
+    p.add_argument("--no-figures", action="store_true", help="only results.json and table.md")
+    p.add_argument("--no-animations", action="store_true", help="no GIFs")
+
+
+def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("reproduce", help="the paper's experiment (Table I) in simulation: corridor_group")
+    _add_batch_options(p, 30)
+    p.add_argument(
+        "--frameworks", default="none,uniform,proposed,confidence", help="comma-separated sharing policies"
+    )
+    p.set_defaults(handler=_cmd_reproduce)
+    p = sub.add_parser("run", help="trials of any scenario file (or a shipped scenario's name)")
+    p.add_argument("scenario", help="a scenario YAML file or a shipped name (corridor_group, doorway, ...)")
+    p.add_argument("--policy", default="all", help="none, uniform, proposed, confidence, all, or a comma list")
+    _add_batch_options(p, 10)
+    p.set_defaults(handler=_cmd_run)
+
+
+# ---- end of the simulator block ------------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import bench
 
@@ -93,6 +179,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", type=Path)
     p.add_argument("--show", action="store_true", help="print the full configuration with defaults")
     p.set_defaults(handler=_cmd_check_config)
+    _add_sim_commands(sub)  # simulator and experiments (issue 4)
     return parser
 
 

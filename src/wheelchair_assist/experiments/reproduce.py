@@ -1,0 +1,116 @@
+"""The paper's experiment (``wheelchair-assist reproduce``) and any scenario (``wheelchair-assist run``):
+a batch of trials, then ``results.json``, ``table.md``, the figures and one animation per framework."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from ..sim import World, default_planner, load_scenario
+from .batch import BatchResult, Progress, results_document, run_batch, table_markdown
+
+DEFAULT_FRAMEWORKS = ("none", "uniform", "proposed", "confidence")
+
+
+@dataclass(frozen=True)
+class ExperimentOptions:
+    """What to run and where to write it."""
+
+    scenario: str = "corridor_group"
+    frameworks: tuple[str, ...] = DEFAULT_FRAMEWORKS
+    user: str | None = None
+    planner: str | None = None
+    trials: int = 30
+    seed: int = 0
+    workers: int = 1
+    out: Path = Path("results")
+    data_dir: Path | None = None
+    timeout: float | None = None
+    figures: bool = True
+    animations: bool = True
+
+
+def prepare_world(opts: ExperimentOptions) -> World:
+    world = load_scenario(opts.scenario, opts.data_dir)
+    if opts.timeout is not None:
+        world = world.with_trial_length(opts.timeout)
+    return world
+
+
+def run_experiment(opts: ExperimentOptions, stream: TextIO | None = None) -> tuple[BatchResult, list[Path]]:
+    """Run the batch and write its outputs into ``opts.out``; returns the batch and the files written."""
+    err = stream if stream is not None else sys.stderr
+    world = prepare_world(opts)
+    user = opts.user if opts.user is not None else world.user.impairment
+    planner = opts.planner if opts.planner is not None else (world.planner if world.planner else default_planner())
+    err.write(
+        f"{world.name}: {len(opts.frameworks)} frameworks x {opts.trials} trials, user {user}, planner {planner}, "
+        f"{opts.workers} worker(s)\n"
+    )
+    bar = Progress(opts.trials * len(opts.frameworks), err)
+    batch = run_batch(
+        world,
+        opts.frameworks,
+        user=user,
+        planner=planner,
+        trials=opts.trials,
+        seed=opts.seed,
+        workers=opts.workers,
+        animate_trial=0 if opts.animations or opts.figures else None,
+        progress=bar.advance,
+    )
+    out = Path(opts.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    doc = results_document(batch)
+    p = out / "results.json"
+    p.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    written.append(p)
+    p = out / "table.md"
+    p.write_text(table_markdown(batch), encoding="utf-8")
+    written.append(p)
+    if opts.figures or opts.animations:
+        written += write_figures(batch, out, animations=opts.animations, figures=opts.figures, stream=err)
+    return batch, written
+
+
+def write_figures(
+    batch: BatchResult, out: Path, *, animations: bool = True, figures: bool = True, stream: TextIO | None = None
+) -> list[Path]:
+    """The Fig. 10-style plots, the trajectory figure and the GIFs (needs the ``viz`` extra)."""
+    err = stream if stream is not None else sys.stderr
+    try:
+        from ..viz.experiment import animate_trial, plot_commands, plot_trajectories
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        err.write(f"no figures: {exc}\n")
+        return []
+    written = []
+    traces = batch.traces()
+    if figures:
+        written.append(plot_commands(traces, out / "commands.png"))
+        paths = {f: [o.path for o in batch.outputs if o.framework == f] for f in batch.frameworks}
+        title = f"{batch.world.name}, user {batch.user}, planner {batch.planner}"
+        written.append(plot_trajectories(batch.world, paths, out / "trajectories.png", title))
+    if animations:
+        for f, tr in traces.items():
+            err.write(f"animating {f} ...\n")
+            written.append(animate_trial(batch.world, tr, out / f"trial_{f}.gif", title=f))
+    return written
+
+
+def summary_lines(batch: BatchResult) -> Sequence[str]:
+    lines = []
+    for f in batch.frameworks:
+        s = batch.summaries[f]
+        lines.append(
+            f"{f:11s} AvgC {s['AvgC']['mean']:.2f}  AvgS {s['AvgS']['mean']:.2f}  AvgEx {s['AvgEx']['mean']:.1f}  "
+            f"success {s['success_rate']['mean']:.2f}"
+        )
+    return lines
+
+
+__all__ = ["DEFAULT_FRAMEWORKS", "ExperimentOptions", "prepare_world", "run_experiment", "summary_lines", "write_figures"]
