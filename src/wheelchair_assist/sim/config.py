@@ -80,11 +80,11 @@ class SocialForceConfig:
     tau: float = 0.5
     person_radius: float = 0.25
     a_people: float = 2.0
-    b_people: float = 0.3
+    b_people: float = 0.5
     lambda_: float = 0.35
     people_cutoff: float = 4.0
     a_chair: float = 3.0
-    b_chair: float = 0.4
+    b_chair: float = 0.8
     a_wall: float = 4.0
     b_wall: float = 0.15
     wall_cutoff: float = 1.5
