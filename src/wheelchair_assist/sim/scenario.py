@@ -484,7 +484,13 @@ def load_scenario(path: str | Path, data_dir: str | Path | None = None) -> World
     data = read_yaml(p)
     if data is None:
         raise ConfigError(f"{p}: empty scenario file (it needs at least chair.start and chair.route)")
-    spec = from_mapping(ScenarioSpec, data, source=str(p))
+    try:
+        spec = from_mapping(ScenarioSpec, data)
+    except ConfigError as exc:
+        msg = exc.detail
+        if exc.key and not msg.startswith(exc.key):
+            msg = f"{exc.key}: {msg}"
+        raise ConfigError(f"{p}: {msg}", exc.key) from None
     if "chair" not in data:
         raise ConfigError(f"{p}: chair: required (start pose and route of the chair)", "chair")
     return build_world(spec, p, None if data_dir is None else Path(data_dir))
