@@ -25,8 +25,22 @@ def _check_stat(stat: dict[str, object]) -> None:
 def test_a_short_reproduce_writes_the_issue_shape(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "rep"
     code = main(
-        ["reproduce", "--trials", "2", "--seed", "5", "--workers", "1", "--out", str(out), "--timeout", "45",
-         "--no-animations", "--planner", "direct"]
+        [
+            "reproduce",
+            "--trials",
+            "2",
+            "--seed",
+            "5",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+            "--timeout",
+            "45",
+            "--no-animations",
+            "--planner",
+            "direct",
+        ]
     )
     assert code == 0
     doc = json.loads((out / "results.json").read_text())
@@ -55,7 +69,7 @@ def test_a_short_reproduce_writes_the_issue_shape(tmp_path: Path, capsys: pytest
 
 def test_the_same_seed_gives_the_same_results_whatever_the_workers() -> None:
     world = load_scenario("corridor_group").with_trial_length(25.0)
-    kw = dict(user="right-weak", planner="direct", trials=2, seed=11, animate_trial=None)
+    kw = {"user": "right-weak", "planner": "direct", "trials": 2, "seed": 11, "animate_trial": None}
     one = results_document(run_batch(world, ("none", "proposed"), workers=1, **kw))  # type: ignore[arg-type]
     two = results_document(run_batch(world, ("none", "proposed"), workers=2, **kw))  # type: ignore[arg-type]
     assert json.dumps(one, sort_keys=True) == json.dumps(two, sort_keys=True)
@@ -72,8 +86,24 @@ def test_run_any_scenario_file_with_an_animation(tmp_path: Path) -> None:
         "sim: {timeout: 8.0}\n"
     )
     out = tmp_path / "run"
-    code = main(["run", str(f), "--policy", "proposed", "--user", "tremor", "--trials", "1", "--out", str(out),
-                 "--workers", "1", "--planner", "direct"])
+    code = main(
+        [
+            "run",
+            str(f),
+            "--policy",
+            "proposed",
+            "--user",
+            "tremor",
+            "--trials",
+            "1",
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--planner",
+            "direct",
+        ]
+    )
     assert code == 0
     doc = json.loads((out / "results.json").read_text())
     assert doc["scenario"] == "mine" and doc["user"] == "tremor" and list(doc["frameworks"]) == ["proposed"]

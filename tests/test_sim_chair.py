@@ -7,7 +7,16 @@ from pathlib import Path
 import numpy as np
 
 from wheelchair_assist.geometry import Footprint
-from wheelchair_assist.sim import ChairBody, Collision, ContactTracker, Episode, Outcome, WallIndex, footprint_gaps, load_scenario
+from wheelchair_assist.sim import (
+    ChairBody,
+    Collision,
+    ContactTracker,
+    Episode,
+    Outcome,
+    WallIndex,
+    footprint_gaps,
+    load_scenario,
+)
 
 WALL = np.array([[2.0, -5.0, 2.0, 5.0]])
 

@@ -93,7 +93,9 @@ def test_the_replayed_crowd_is_resampled_to_the_step(shared_data: Path) -> None:
 @pytest.mark.data
 def test_a_replay_file_is_found_next_to_the_scenario(tmp_path: Path, shared_data: Path) -> None:
     (tmp_path / "traj").mkdir()
-    (tmp_path / "traj" / "mini.txt").write_text("".join((shared_data / "traj" / "crowds_zara01.txt").read_text().splitlines(True)[:200]))
+    (tmp_path / "traj" / "mini.txt").write_text(
+        "".join((shared_data / "traj" / "crowds_zara01.txt").read_text().splitlines(True)[:200])
+    )
     f = _write(tmp_path, BASE + "replay: {file: traj/mini.txt}\n")
     world = load_scenario(f)
     assert world.replay.count > 0

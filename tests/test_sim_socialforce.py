@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wheelchair_assist.geometry import point_segment_distances
 from wheelchair_assist.sim import (
     Agents,
     ChairAgent,
@@ -18,7 +19,6 @@ from wheelchair_assist.sim import (
     social_force_step,
     wall_repulsion,
 )
-from wheelchair_assist.geometry import point_segment_distances
 
 CFG = SocialForceConfig()
 
@@ -27,8 +27,16 @@ def _repulsion_at(d: float) -> float:
     pos = np.array([[0.0, 0.0]])
     agents = np.array([[d, 0.0]])
     f = agent_repulsion(
-        pos, np.zeros((1, 2)), np.array([0.25]), agents, np.array([0.25]), np.array([2.0]), np.array([0.3]),
-        np.array([-1]), 0.35, 10.0,
+        pos,
+        np.zeros((1, 2)),
+        np.array([0.25]),
+        agents,
+        np.array([0.25]),
+        np.array([2.0]),
+        np.array([0.3]),
+        np.array([-1]),
+        0.35,
+        10.0,
     )
     return float(f[0, 0])
 
@@ -45,7 +53,7 @@ def test_repulsion_points_away_and_decreases_with_distance() -> None:
 def test_repulsion_is_stronger_from_ahead_than_from_behind() -> None:
     pos = np.zeros((1, 2))
     direction = np.array([[1.0, 0.0]])
-    kw = dict(agent_radius=np.array([0.25]), a=np.array([2.0]), b=np.array([0.3]), self_index=np.array([-1]))
+    kw = {"agent_radius": np.array([0.25]), "a": np.array([2.0]), "b": np.array([0.3]), "self_index": np.array([-1])}
     ahead = agent_repulsion(pos, direction, np.array([0.25]), np.array([[1.0, 0.0]]), lambda_=0.35, cutoff=5.0, **kw)
     behind = agent_repulsion(pos, direction, np.array([0.25]), np.array([[-1.0, 0.0]]), lambda_=0.35, cutoff=5.0, **kw)
     assert abs(ahead[0, 0]) > abs(behind[0, 0])
@@ -92,14 +100,18 @@ def test_wall_cost_does_not_grow_with_total_wall_length() -> None:
     big = WallIndex(np.concatenate([corridor, far]), 1.5)
     assert small.width == big.width  # the candidates per query stay the same
     pts = np.array([[5.0, 0.5], [10.0, -0.7]])
-    assert np.allclose(wall_repulsion(pts, np.full(2, 0.25), small, 4.0, 0.15, 1.5),
-                       wall_repulsion(pts, np.full(2, 0.25), big, 4.0, 0.15, 1.5))
+    assert np.allclose(
+        wall_repulsion(pts, np.full(2, 0.25), small, 4.0, 0.15, 1.5),
+        wall_repulsion(pts, np.full(2, 0.25), big, 4.0, 0.15, 1.5),
+    )
 
 
 def test_group_cohesion_pulls_a_straggler_back_and_leaves_a_close_group_alone() -> None:
     pos = np.array([[0.0, 0.0], [0.5, 0.0], [6.0, 0.0]])
     f = group_cohesion(pos, np.array([0, 0, 0]), 1.5, 1.0)
-    assert f[2, 0] < 0 and f[0, 0] > 0 and abs(f[2, 0]) > 2 * np.abs(f[:2]).max()  # all toward the centroid, the straggler most
+    assert (
+        f[2, 0] < 0 and f[0, 0] > 0 and abs(f[2, 0]) > 2 * np.abs(f[:2]).max()
+    )  # all toward the centroid, the straggler most
     close = group_cohesion(pos[:2], np.array([0, 0]), 1.5, 1.0)
     assert np.all(close == 0.0)
 

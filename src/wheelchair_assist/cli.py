@@ -117,8 +117,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     policy = args.policy
-    frameworks = ("none", "uniform", "proposed", "confidence") if policy == "all" else tuple(
-        p.strip() for p in policy.split(",") if p.strip()
+    frameworks = (
+        ("none", "uniform", "proposed", "confidence")
+        if policy == "all"
+        else tuple(p.strip() for p in policy.split(",") if p.strip())
     )
     return _run_and_report(_experiment_options(args, str(args.scenario), frameworks))
 
@@ -139,9 +141,7 @@ def _add_batch_options(p: argparse.ArgumentParser, trials: int) -> None:
 def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("reproduce", help="the paper's experiment (Table I) in simulation: corridor_group")
     _add_batch_options(p, 30)
-    p.add_argument(
-        "--frameworks", default="none,uniform,proposed,confidence", help="comma-separated sharing policies"
-    )
+    p.add_argument("--frameworks", default="none,uniform,proposed,confidence", help="comma-separated sharing policies")
     p.set_defaults(handler=_cmd_reproduce)
     p = sub.add_parser("run", help="trials of any scenario file (or a shipped scenario's name)")
     p.add_argument("scenario", help="a scenario YAML file or a shipped name (corridor_group, doorway, ...)")

@@ -113,4 +113,11 @@ def summary_lines(batch: BatchResult) -> Sequence[str]:
     return lines
 
 
-__all__ = ["DEFAULT_FRAMEWORKS", "ExperimentOptions", "prepare_world", "run_experiment", "summary_lines", "write_figures"]
+__all__ = [
+    "DEFAULT_FRAMEWORKS",
+    "ExperimentOptions",
+    "prepare_world",
+    "run_experiment",
+    "summary_lines",
+    "write_figures",
+]

@@ -62,10 +62,7 @@ def footprint_gaps(
         sg = np.where(inside, -1e-9, sg)
     else:
         sg = np.zeros(0)
-    if dsc.shape[0]:
-        dg = signed_point_polygon_distances(to_local(p, dsc[:, :2]), poly) - dsc[:, 2]
-    else:
-        dg = np.zeros(0)
+    dg = signed_point_polygon_distances(to_local(p, dsc[:, :2]), poly) - dsc[:, 2] if dsc.shape[0] else np.zeros(0)
     return np.asarray(sg), np.asarray(dg)
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -22,7 +21,7 @@ from ..geometry import FloatArray, Footprint, point_segment_distances, points_in
 from ..planning import make_planner, planner_names
 from ..social import Group, Person, SocialScene
 from .chair import ChairBody, MoveResult
-from .events import Collision, ContactTracker, Encroachment, Event, GoalReached, Outcome, Timeout
+from .events import Collision, ContactKey, ContactTracker, Encroachment, Event, GoalReached, Outcome, Timeout
 from .laser import Laser, point_segment_gap
 from .people import ChairAgent, Crowd, HumanMotion, PeopleSnapshot
 from .scenario import World
@@ -253,7 +252,9 @@ class Episode:
         stride = self.cfg.social.stride
         for g in snap.groups:
             if all(m in row for m in g.members):
-                groups.append(Group.from_members(people, [row[m] for m in g.members], stride, walking=g.walking, id=g.id))
+                groups.append(
+                    Group.from_members(people, [row[m] for m in g.members], stride, walking=g.walking, id=g.id)
+                )
         return people, groups
 
     def observation(self, jx: float, jy: float) -> Observation:
@@ -293,7 +294,9 @@ class Episode:
         stride = self.cfg.social.stride
         for g in snap.groups:
             if all(m in row for m in g.members):
-                groups.append(Group.from_members(people, [row[m] for m in g.members], stride, walking=g.walking, id=g.id))
+                groups.append(
+                    Group.from_members(people, [row[m] for m in g.members], stride, walking=g.walking, id=g.id)
+                )
         scene = SocialScene(tuple(people), tuple(groups), self.cfg.social)
         return scene, [p.id for p in people], [g.id for g in groups]
 
@@ -343,7 +346,7 @@ class Episode:
         present = np.nonzero(snap.present)[0]
         discs = np.concatenate([snap.xy[present], np.full((present.size, 1), radius)], axis=1)
         wall_gaps, rows, person_gaps = self.body.gaps(self.pose, discs)
-        gaps: dict[Any, float] = {}
+        gaps: dict[ContactKey, float] = {}
         owners = self._owner_rows[rows]
         for owner in np.unique(owners[owners >= 0]):
             gaps[("wall", int(owner))] = float(wall_gaps[owners == owner].min())
@@ -351,9 +354,9 @@ class Episode:
             gaps[("person", int(snap.ids[i]))] = float(person_gaps[k])
         for kind, ident in self._contacts.update(gaps):
             with_id = self.world.walls.names[ident] if kind == "wall" else str(ident)
-            events.append(Collision(self.t, kind, with_id))
+            events.append(Collision(self.t, "wall" if kind == "wall" else "person", with_id))
         scene, ids, group_ids = self.true_scene(snap)
-        space_gaps: dict[Any, float] = {}
+        space_gaps: dict[ContactKey, float] = {}
         if ids or group_ids:
             g = region_gaps(self.footprint, self.pose, scene.contour_array)
             for k, pid in enumerate(ids):
@@ -361,7 +364,7 @@ class Episode:
             for k, gid in enumerate(group_ids):
                 space_gaps[("group", gid)] = float(g[len(ids) + k])
         for space, owner in self._spaces.update(space_gaps):
-            events.append(Encroachment(self.t, space, int(owner)))
+            events.append(Encroachment(self.t, "group" if space == "group" else "personal", int(owner)))
         return events
 
     def _record(self, v_int: float, w_int: float, effort: float, out: AssistOutput, snap: PeopleSnapshot) -> None:
@@ -421,7 +424,9 @@ class Episode:
         while not self.done:
             self.step()
         assert self.outcome is not None
-        return TrialResult(self.seed, self.outcome, list(self.events), self.trace(), self.t, dict(self.assistant.rejected))
+        return TrialResult(
+            self.seed, self.outcome, list(self.events), self.trace(), self.t, dict(self.assistant.rejected)
+        )
 
 
 __all__ = [

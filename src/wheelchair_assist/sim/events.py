@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from collections.abc import Hashable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -46,6 +46,9 @@ class Timeout:
 
 Event = Collision | Encroachment | GoalReached | Timeout
 
+#: What a contact is with: a kind ("wall", "person", "personal", "group") and an index or id.
+ContactKey = tuple[str, int]
+
 
 class ContactTracker:
     """Rising edges of contacts with hysteresis: a key enters contact when its gap is ``<= start`` and
@@ -57,12 +60,12 @@ class ContactTracker:
             raise ValueError("ContactTracker: release must exceed start")
         self.release = release
         self.start = start
-        self.active: set[Hashable] = set()
+        self.active: set[ContactKey] = set()
 
     def reset(self) -> None:
         self.active = set()
 
-    def update(self, gaps: Mapping[Hashable, float]) -> list[Hashable]:
+    def update(self, gaps: Mapping[ContactKey, float]) -> list[ContactKey]:
         """Feed this step's gaps (m) by key; return the keys whose contact began now."""
         new = []
         for key, gap in gaps.items():
@@ -76,4 +79,4 @@ class ContactTracker:
         return new
 
 
-__all__ = ["Collision", "ContactTracker", "Encroachment", "Event", "GoalReached", "Outcome", "Timeout"]
+__all__ = ["Collision", "ContactKey", "ContactTracker", "Encroachment", "Event", "GoalReached", "Outcome", "Timeout"]

@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from .events import Collision, Encroachment, Outcome
 from .episode import TrialResult
+from .events import Collision, Encroachment, Outcome
 
 #: Zone bounds (m) of HuNavSim: intimate, personal, social.
 ZONES = {"intimate": (0.0, 0.45), "personal": (0.45, 1.2), "social": (1.2, 3.6)}
@@ -64,10 +64,7 @@ def trial_metrics(result: TrialResult, dt: float, moving_threshold: float = 0.02
     pct = {}
     for name, (lo, hi) in ZONES.items():
         pct[name] = 100.0 * float(np.count_nonzero((gap >= lo) & (gap < hi))) / max(1, gap.size)
-    if v.size >= 4:
-        jerk = float(np.abs(np.diff(v, n=3)).mean() / dt**3)
-    else:
-        jerk = 0.0
+    jerk = float(np.abs(np.diff(v, n=3)).mean() / dt**3) if v.size >= 4 else 0.0
     still = (np.abs(v) < moving_threshold) & (np.abs(w) < moving_threshold)
     path = float(np.hypot(np.diff(x), np.diff(y)).sum()) if x.size > 1 else 0.0
     success = result.outcome is Outcome.SUCCESS

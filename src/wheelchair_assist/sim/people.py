@@ -212,7 +212,7 @@ class Crowd:
 
     def snapshot(self) -> PeopleSnapshot:
         rxy, rvel = self.replay_row(self.k)
-        present_r = np.isfinite(rxy).all(axis=1)
+        present_r: np.ndarray = np.asarray(np.isfinite(rxy).all(axis=1))
         rxy = np.where(present_r[:, None], rxy, 0.0)
         rvel = np.where(present_r[:, None], np.nan_to_num(rvel), 0.0)
         rhead = np.arctan2(rvel[:, 1], rvel[:, 0])

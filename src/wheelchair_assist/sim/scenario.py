@@ -268,7 +268,7 @@ class World:
     @property
     def steps(self) -> int:
         """Control steps before the timeout."""
-        return int(math.ceil(self.sim.timeout / self.dt))
+        return math.ceil(self.sim.timeout / self.dt)
 
     def with_user(self, impairment: str) -> World:
         """A copy whose simulated user has another impairment."""
@@ -330,7 +330,7 @@ def _replay_tracks(
         rec = read_trajectories(path, spec.frame_period)
     except DataFormatError as exc:
         raise ConfigError(f"{source}: replay.file: {exc}", "replay.file") from None
-    times = spec.start + dt * np.arange(steps + 1)
+    times: FloatArray = spec.start + dt * np.arange(steps + 1, dtype=float)
     th = math.radians(spec.rotate_deg)
     rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     shift = np.asarray(spec.shift, dtype=float)
@@ -382,9 +382,11 @@ def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) 
     """Resolve a :class:`ScenarioSpec` read from ``source`` into a :class:`World`."""
     src = str(source)
     dt = 1.0 / spec.assistant.control_rate_hz
-    steps = int(math.ceil(spec.sim.timeout / dt))
+    steps = math.ceil(spec.sim.timeout / dt)
     # Walls and obstacles: one named object each.
-    segs, owner, names = [], [], []
+    segs: list[FloatArray] = []
+    owner: list[np.ndarray] = []
+    names: list[str] = []
     for i, w in enumerate(spec.world.walls):
         s = polyline_segments(np.asarray(w.points, dtype=float), closed=w.closed)
         segs.append(s)
@@ -421,10 +423,12 @@ def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) 
             th = math.atan2(fy - y, fx - x)
         plans.append(PersonPlan(p.id, (float(x), float(y), float(th)), route, p.speed, p.loop, p.speed_jitter))
     row_of = {p.id: i for i, p in enumerate(plans)}
-    groups = []
+    groups: list[GroupPlan] = []
     group_rows: dict[int, int] = {}
     for i, g in enumerate(spec.groups):
-        walking = g.walking if g.walking is not None else all(spec.people[row_of[m]].route is not None for m in g.members)
+        walking = (
+            g.walking if g.walking is not None else all(spec.people[row_of[m]].route is not None for m in g.members)
+        )
         gid = g.id if g.id >= 0 else i
         group_rows[gid] = len(groups)
         groups.append(GroupPlan(gid, tuple(row_of[m] for m in g.members), walking))
@@ -441,10 +445,11 @@ def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) 
     # Goals need the groups' initial geometry.
     persons = [Person(p.start[0], p.start[1], p.start[2], id=p.id) for p in plans]
     social_groups = []
-    for g in groups[: len(spec.groups)]:
-        social_groups.append(Group.from_members(persons, g.members, spec.assistant.social.stride, walking=g.walking))
+    for gp in groups[: len(spec.groups)]:
+        social_groups.append(Group.from_members(persons, gp.members, spec.assistant.social.stride, walking=gp.walking))
     scene = SocialScene(tuple(persons), tuple(social_groups), spec.assistant.social)
-    preset = np.array([_goal_pose(g, scene, group_rows) for g in spec.goals]).reshape(-1, 3)
+    preset = np.array([_goal_pose(goal, scene, group_rows) for goal in spec.goals]).reshape(-1, 3)
+    assert spec.chair.start is not None
     route = np.asarray(spec.chair.route, dtype=float).reshape(-1, 2)
     if spec.chair.goal is not None:
         goal = _goal_pose(spec.chair.goal, scene, group_rows)
@@ -454,7 +459,6 @@ def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) 
         end = route[-1]
         prev = route[-2] if route.shape[0] > 1 else np.asarray(spec.chair.start[:2])
         goal = np.array([end[0], end[1], math.atan2(end[1] - prev[1], end[0] - prev[0])])
-    assert spec.chair.start is not None
     return World(
         name=spec.name or source.stem,
         description=spec.description,

@@ -112,13 +112,15 @@ def animate_trial(world: World, trace: Trace, path: str | Path, title: str = "",
     radius = cfg.chair.footprint.bounding_radius
     ids = trace.people_ids if trace.people_ids is not None else np.zeros(0)
 
-    def draw(k: int) -> list[object]:
+    def draw(k: int) -> None:
         ax.clear()
         _draw_world(ax, world)
         present = np.asarray(trace.people_present[k], dtype=bool)
         xy = trace.people_xy[k][present]
         hd = trace.people_heading[k][present]
-        people = tuple(Person(float(p[0]), float(p[1]), float(h), id=int(i)) for p, h, i in zip(xy, hd, ids[present], strict=True))
+        people = tuple(
+            Person(float(p[0]), float(p[1]), float(h), id=int(i)) for p, h, i in zip(xy, hd, ids[present], strict=True)
+        )
         scene = SocialScene(people, (), cfg.social)
         for c in scene.contour_array:
             ax.fill(c[:, 0], c[:, 1], color="tab:orange", alpha=0.2, lw=0)
@@ -139,10 +141,10 @@ def animate_trial(world: World, trace: Trace, path: str | Path, title: str = "",
         ax.set_ylim(y0 - 0.5, y1 + 0.5)
         ax.set_aspect("equal")
         ax.set_title(
-            f"{title}  t = {t[k]:4.1f} s  alpha_omega = {trace['alpha_omega'][k]:.2f}  alpha_v = {trace['alpha_v'][k]:.2f}",
+            f"{title}  t = {t[k]:4.1f} s  alpha_omega = {trace['alpha_omega'][k]:.2f}  "
+            f"alpha_v = {trace['alpha_v'][k]:.2f}",
             fontsize=8,
         )
-        return []
 
     anim = FuncAnimation(fig, draw, frames=idx, blit=False)
     out = Path(path)
