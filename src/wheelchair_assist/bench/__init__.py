@@ -12,6 +12,8 @@ from typing import Any
 #: name -> (module, one-line description)
 BENCHMARKS: dict[str, tuple[str, str]] = {
     "step": ("wheelchair_assist.bench.step", "one Assistant control step, 10 people, 683-beam scan"),
+    "sim": ("wheelchair_assist.bench.sim", "simulator steps/s (chair, 683-beam laser, 10 people) vs IR-SIM"),
+    "socialforce": ("wheelchair_assist.bench.socialforce", "social-force step, 10/50/200 people, vs PySocialForce"),
 }
 
 

@@ -95,39 +95,47 @@ class ChairBody:
         sg, dg = footprint_gaps(pose, self.footprint, seg, discs)
         return sg, rows, dg
 
-    def _min_gap(self, pose: FloatArray, discs: FloatArray) -> float:
-        sg, _, dg = self.gaps(pose, discs)
+    def _min_gap(self, pose: FloatArray, segments: FloatArray, discs: FloatArray) -> float:
+        sg, dg = footprint_gaps(pose, self.footprint, segments, discs)
         return float(min(sg.min(initial=np.inf), dg.min(initial=np.inf)))
 
     def move(self, pose: FloatArray, v: float, omega: float, dt: float, discs: FloatArray) -> MoveResult:
-        """Hold ``(v, omega)`` for ``dt`` s from ``pose`` among ``discs (N, 3)``; motion into contact is removed."""
+        """Hold ``(v, omega)`` for ``dt`` s from ``pose`` among ``discs (N, 3)``; motion into contact is removed.
+
+        The walls near the start pose are the candidates for the whole move: the index's reach covers
+        the footprint plus more than one step of travel.
+        """
         p0 = np.asarray(pose, dtype=float).reshape(3)
+        seg, _ = self.near_segments(p0)
+        dsc = np.asarray(discs, dtype=float).reshape(-1, 3)
+        if dsc.shape[0]:
+            # Only bodies that one step could reach matter.
+            reach = self.footprint.bounding_radius + abs(v) * dt + 0.5
+            dsc = dsc[np.hypot(dsc[:, 0] - p0[0], dsc[:, 1] - p0[1]) - dsc[:, 2] < reach]
         cand = integrate_arc(p0, v, omega, dt)
-        g0 = self._min_gap(p0, discs)
-        g1 = self._min_gap(cand, discs)
+        g0 = self._min_gap(p0, seg, dsc)
+        g1 = self._min_gap(cand, seg, dsc)
         # Already overlapping (a person walked into the chair): any move that does not deepen it is fine.
         floor = min(0.0, g0)
         if g1 >= floor - 1e-12:
             return self._result(p0, cand, dt, blocked=False)
         if self.footprint.is_disc:
-            pushed = self._push_out(cand, discs)
-            if pushed is not None and self._min_gap(pushed, discs) >= floor - 1e-9:
+            pushed = self._push_out(cand, seg, dsc)
+            if pushed is not None and self._min_gap(pushed, seg, dsc) >= floor - 1e-9:
                 return self._result(p0, pushed, dt, blocked=True)
         lo, hi = 0.0, 1.0
         for _ in range(12):
             mid = 0.5 * (lo + hi)
-            if self._min_gap(integrate_arc(p0, v * mid, omega * mid, dt), discs) >= floor:
+            if self._min_gap(integrate_arc(p0, v * mid, omega * mid, dt), seg, dsc) >= floor:
                 lo = mid
             else:
                 hi = mid
         return self._result(p0, integrate_arc(p0, v * lo, omega * lo, dt), dt, blocked=True)
 
-    def _push_out(self, pose: FloatArray, discs: FloatArray) -> FloatArray | None:
+    def _push_out(self, pose: FloatArray, seg: FloatArray, dsc: FloatArray) -> FloatArray | None:
         """Push a disc footprint out of every overlapped wall and disc along the normals (3 passes)."""
         p = pose.copy()
         r = self.footprint.radius
-        seg, _ = self.near_segments(p)
-        dsc = np.asarray(discs, dtype=float).reshape(-1, 3)
         for _ in range(3):
             moved = False
             a = seg[:, :2]

@@ -202,7 +202,8 @@ class Episode:
         self._frames_goal: list[FloatArray | None] = []
         self._scan_points = np.zeros((0, 2))
         self._scan_stamp = 0.0
-        self._take_scan(self.people.snapshot())
+        self._snap = self.people.snapshot()
+        self._take_scan(self._snap)
         self._started = True
         return self.observation(0.0, 0.0)
 
@@ -275,9 +276,19 @@ class Episode:
 
     # -- the true social scene ----------------------------------------------------------------------
 
-    def true_scene(self, snap: PeopleSnapshot) -> tuple[SocialScene, list[int], list[int]]:
-        """All present people and complete groups with their spaces; their ids and group ids."""
-        idx = np.nonzero(snap.present)[0]
+    def true_scene(self, snap: PeopleSnapshot, near: float | None = None) -> tuple[SocialScene, list[int], list[int]]:
+        """The present people (within ``near`` m of the chair if given) and their complete groups, with
+        their spaces; their ids and group ids."""
+        keep = snap.present.copy()
+        if near is not None:
+            d = np.hypot(snap.xy[:, 0] - self.pose[0], snap.xy[:, 1] - self.pose[1])
+            in_reach = keep & (d <= near)
+            # A group counts when any member is near: keep all its members for its focus.
+            for g in snap.groups:
+                if in_reach[list(g.members)].any():
+                    in_reach[list(g.members)] = True
+            keep = keep & in_reach
+        idx = np.nonzero(keep)[0]
         row = {int(i): k for k, i in enumerate(idx)}
         people = [
             Person(
@@ -308,14 +319,24 @@ class Episode:
             raise RuntimeError("Episode.step before reset(seed)")
         if self.done:
             raise RuntimeError("Episode.step after the trial ended; call reset(seed)")
-        dt = self.dt
-        cmd = self.user.act(self.pose, dt)
+        cmd = self.user.act(self.pose, self.dt)
         obs = self.observation(cmd.jx, cmd.jy)
         out = self.assistant.step(obs)
+        events = self.advance(out.v, out.omega)
+        self._record(cmd.v_int, cmd.omega_int, cmd.effort, out, self._snap)
+        state = SimState(self.t, self.pose.copy(), self.v, self.omega, self._snap)
+        return StepResult(state, out, tuple(events), self.done, self.outcome)
+
+    def advance(self, v: float, omega: float) -> list[Event]:
+        """The world's part of a step: the chair holds ``(v, omega)`` (m/s, rad/s) for ``dt`` with contact
+        blocking, the people move, the laser scans when due, and the events and outcome are updated."""
+        if self.done:
+            raise RuntimeError("Episode.advance after the trial ended; call reset(seed)")
+        dt = self.dt
         snap = self.people.snapshot()
         radius = self.world.social_force.person_radius
         discs = np.concatenate([snap.xy[snap.present], np.full((int(snap.present.sum()), 1), radius)], axis=1)
-        move: MoveResult = self.body.move(self.pose, out.v, out.omega, dt, discs)
+        move: MoveResult = self.body.move(self.pose, v, omega, dt, discs)
         self.pose = move.pose
         self.v, self.omega = move.v, move.omega
         chair_vel = np.array([self.v * math.cos(self.pose[2]), self.v * math.sin(self.pose[2])])
@@ -323,6 +344,7 @@ class Episode:
         self.k += 1
         self.t = self.k * dt
         snap = self.people.snapshot()
+        self._snap = snap
         if self.k % self.scan_every == 0:
             self._take_scan(snap)
         events = self._detect(snap)
@@ -336,9 +358,7 @@ class Episode:
             events.append(Timeout(self.t))
             self.outcome = Outcome.TIMEOUT
         self.events.extend(events)
-        self._record(cmd.v_int, cmd.omega_int, cmd.effort, out, snap)
-        state = SimState(self.t, self.pose.copy(), self.v, self.omega, snap)
-        return StepResult(state, out, tuple(events), self.done, self.outcome)
+        return events
 
     def _detect(self, snap: PeopleSnapshot) -> list[Event]:
         events: list[Event] = []
@@ -355,7 +375,10 @@ class Episode:
         for kind, ident in self._contacts.update(gaps):
             with_id = self.world.walls.names[ident] if kind == "wall" else str(ident)
             events.append(Collision(self.t, "wall" if kind == "wall" else "person", with_id))
-        scene, ids, group_ids = self.true_scene(snap)
+        # Spaces reach at most a few metres: people farther away cannot be entered this step.
+        c = self.cfg.social
+        reach = self.footprint.bounding_radius + 3.0 * max(c.sigma_front, c.sigma_side) + 1.0
+        scene, ids, group_ids = self.true_scene(snap, near=reach)
         space_gaps: dict[ContactKey, float] = {}
         if ids or group_ids:
             g = region_gaps(self.footprint, self.pose, scene.contour_array)

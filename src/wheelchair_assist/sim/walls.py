@@ -111,8 +111,8 @@ class WallIndex:
         """Segment rows ``(N, K)`` near each point ``(N, 2)``; padding rows point to the sentinel."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         idx = np.floor((p - self.origin) / self.cell).astype(np.int64)
-        ix = np.clip(idx[:, 0], 0, self.shape[0] - 1)
-        iy = np.clip(idx[:, 1], 0, self.shape[1] - 1)
+        ix = np.minimum(np.maximum(idx[:, 0], 0), self.shape[0] - 1)
+        iy = np.minimum(np.maximum(idx[:, 1], 0), self.shape[1] - 1)
         return np.asarray(self.table[ix * self.shape[1] + iy])
 
     def nearest(self, points: FloatArray) -> tuple[FloatArray, FloatArray, IntArray]:

@@ -1,0 +1,183 @@
+"""``bench sim``: simulator steps per second, headless, beside IR-SIM on the same world.
+
+The world: a 3 m x 32 m walled corridor, ten people walking both ways by the social force model, the
+chair (a 0.45 m disc) driving at 0.6 m/s with a 683-beam 240-degree 5.6 m laser scanned every step
+(step 0.05 s). Ours: :meth:`Episode.advance` (people, laser, chair contacts, events). IR-SIM
+(``ir-sim``): the same walls as line strings, the people as ``sfm`` obstacles, a ``diff`` robot with
+its ``lidar2d`` of the same beams and range, headless. Also reported: the real-time factor of one full
+closed-loop trial of ``corridor_group`` (user, assistant with the default planner, proposed sharing).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from ..config import from_mapping
+from ..sim import Episode, ScenarioSpec, build_world, default_planner, load_scenario
+from .common import machine, table
+
+STEP = 0.05
+PEOPLE_START = [
+    (3, 0.6),
+    (6, -0.6),
+    (9, 0.3),
+    (12, -0.3),
+    (15, 0.8),
+    (18, -0.8),
+    (21, 0.2),
+    (24, -0.2),
+    (26, 0.5),
+    (27, -0.5),
+]
+PEOPLE_GOAL = [
+    (28, 0.6),
+    (0, -0.6),
+    (28, 0.3),
+    (0, -0.3),
+    (28, 0.8),
+    (0, -0.8),
+    (0, 0.2),
+    (28, -0.2),
+    (0, 0.5),
+    (0, -0.5),
+]
+WALLS = [((-2.0, 1.5), (30.0, 1.5)), ((-2.0, -1.5), (30.0, -1.5))]
+
+
+def corridor_episode() -> Episode:
+    """Our side of the benchmark world (laser every step)."""
+    spec = {
+        "name": "bench_corridor",
+        "world": {"walls": [{"points": [list(a), list(b)]} for a, b in WALLS]},
+        "people": [
+            {"id": i + 1, "route": [list(g)], "pose": [s[0], s[1], 0.0 if g[0] > s[0] else math.pi], "speed": 1.2}
+            for i, (s, g) in enumerate(zip(PEOPLE_START, PEOPLE_GOAL, strict=True))
+        ],
+        "chair": {"start": [0.0, 0.0, 0.0], "route": [[0.0, 0.0], [28.0, 0.0]]},
+        "laser": {"rate_hz": 1.0 / STEP},
+        "assistant": {"control_rate_hz": 1.0 / STEP, "planner_rate_hz": 5.0},
+        "sim": {"timeout": 1.0e6},
+    }
+    world = build_world(from_mapping(ScenarioSpec, spec, source="bench"), Path("bench.yaml"))
+    return Episode(world, "none", "direct")
+
+
+def _ours(steps: int) -> float:
+    ep = corridor_episode()
+    ep.reset(0)
+    for _ in range(20):
+        ep.advance(0.6, 0.0)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        if ep.done:  # the chair reached the corridor's end: start again
+            ep.reset(0)
+        ep.advance(0.6, 0.0)
+    return steps / (time.perf_counter() - t0)
+
+
+def _irsim_yaml() -> str:
+    starts = ", ".join(f"[{x}, {y}]" for x, y in PEOPLE_START)
+    goals = ", ".join(f"[{x}, {y}]" for x, y in PEOPLE_GOAL)
+    walls = "".join(
+        f"  - shape: {{name: 'linestring', vertices: [[{a[0]}, {a[1]}], [{b[0]}, {b[1]}]]}}\n"
+        "    state: [0, 0, 0]\n    static: True\n"
+        for a, b in WALLS
+    )
+    return (
+        "world:\n  height: 6\n  width: 32\n  offset: [-2, -3]\n"
+        f"  step_time: {STEP}\n  sample_time: {STEP}\n  collision_mode: 'unobstructed'\n"
+        "robot:\n  - kinematics: {name: 'diff'}\n    shape: {name: 'circle', radius: 0.45}\n"
+        "    state: [0, 0, 0]\n    goal: [28, 0, 0]\n    vel_max: [0.6, 1.0]\n    behavior: {name: 'dash'}\n"
+        "    sensors:\n      - name: 'lidar2d'\n        range_min: 0.02\n        range_max: 5.6\n"
+        f"        angle_range: {math.radians(240.0)}\n        number: 683\n        noise: True\n        std: 0.01\n"
+        "obstacle:\n  - number: 10\n    distribution: {name: 'manual'}\n    kinematics: {name: 'omni'}\n"
+        "    shape: {name: 'circle', radius: 0.25}\n    behavior: {name: 'sfm'}\n    vel_max: [1.2, 1.2]\n"
+        f"    state: [{starts}]\n    goal: [{goals}]\n" + walls
+    )
+
+
+def _irsim(steps: int) -> tuple[float | None, str]:
+    try:
+        import irsim
+    except ImportError as exc:
+        return None, f"ir-sim not installed ({exc}); pip install 'wheelchair-assist[bench]'"
+    import logging
+
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "corridor.yaml"
+        f.write_text(_irsim_yaml(), encoding="utf-8")
+        env = irsim.make(str(f), headless=True, log_level="ERROR", seed=0)
+        logging.disable(logging.WARNING)
+        try:
+            for _ in range(20):
+                env.step()
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                env.step()
+            rate = steps / (time.perf_counter() - t0)
+        finally:
+            logging.disable(logging.NOTSET)
+            env.end(0)
+    version = getattr(irsim, "__version__", "")
+    return rate, f"ir-sim {version}".strip()
+
+
+def closed_loop_rtf(timeout: float) -> dict[str, Any]:
+    """Simulated seconds per wall-clock second of one corridor_group trial (proposed sharing)."""
+    world = load_scenario("corridor_group").with_trial_length(timeout)
+    planner = default_planner()
+    ep = Episode(world, "proposed", planner)
+    t0 = time.perf_counter()
+    res = ep.run(0)
+    wall = time.perf_counter() - t0
+    return {
+        "ours_rtf_closed_loop": res.duration / wall,
+        "closed_loop_planner": planner,
+        "closed_loop_sim_s": res.duration,
+    }
+
+
+def run(steps: int = 1000, quick: bool = False) -> dict[str, Any]:
+    if quick:
+        steps = min(steps, 100)
+    ours = _ours(steps)
+    peer, peer_name = _irsim(max(20, steps // 4))
+    report: dict[str, Any] = {
+        "benchmark": "sim",
+        "people": len(PEOPLE_START),
+        "beams": 683,
+        "step_s": STEP,
+        "steps": steps,
+        "ours_steps_per_s": ours,
+        "peer": peer_name if peer is not None else None,
+        "peer_steps_per_s": peer,
+        "ratio": (ours / peer) if peer else None,
+        "target_ratio": 5.0,
+        **closed_loop_rtf(10.0 if quick else 80.0),
+        "machine": machine(),
+    }
+    if peer is None:
+        report["peer_error"] = peer_name
+    return report
+
+
+def render(report: dict[str, Any]) -> str:
+    peer = report["peer_steps_per_s"]
+    rows = [("wheelchair-assist (ours)", f"{report['ours_steps_per_s']:.0f}")]
+    rows.append((str(report["peer"] or "IR-SIM (absent)"), "-" if peer is None else f"{peer:.0f}"))
+    ratio = report["ratio"]
+    lines = [
+        f"simulator step: chair, {report['beams']}-beam laser, {report['people']} walking people, walled corridor",
+        table(rows, ("", "steps/s")),
+        "ratio ours/peer: " + ("-" if ratio is None else f"{ratio:.1f}x (target >= {report['target_ratio']:g}x)"),
+        f"closed-loop corridor_group trial ({report['closed_loop_planner']} planner): "
+        f"real-time factor {report['ours_rtf_closed_loop']:.1f}",
+    ]
+    return "\n".join(lines)
+
+
+__all__ = ["closed_loop_rtf", "corridor_episode", "render", "run"]
