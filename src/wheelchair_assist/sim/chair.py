@@ -113,10 +113,11 @@ class ChairBody:
             reach = self.footprint.bounding_radius + abs(v) * dt + 0.5
             dsc = dsc[np.hypot(dsc[:, 0] - p0[0], dsc[:, 1] - p0[1]) - dsc[:, 2] < reach]
         cand = integrate_arc(p0, v, omega, dt)
-        g0 = self._min_gap(p0, seg, dsc)
         g1 = self._min_gap(cand, seg, dsc)
+        if g1 >= 0.0:
+            return self._result(p0, cand, dt, blocked=False)
         # Already overlapping (a person walked into the chair): any move that does not deepen it is fine.
-        floor = min(0.0, g0)
+        floor = min(0.0, self._min_gap(p0, seg, dsc))
         if g1 >= floor - 1e-12:
             return self._result(p0, cand, dt, blocked=False)
         if self.footprint.is_disc:

@@ -333,7 +333,7 @@ class Episode:
         if self.done:
             raise RuntimeError("Episode.advance after the trial ended; call reset(seed)")
         dt = self.dt
-        snap = self.people.snapshot()
+        snap = self._snap
         radius = self.world.social_force.person_radius
         discs = np.concatenate([snap.xy[snap.present], np.full((int(snap.present.sum()), 1), radius)], axis=1)
         move: MoveResult = self.body.move(self.pose, v, omega, dt, discs)

@@ -13,7 +13,7 @@ import numpy as np
 from ..geometry import FloatArray
 from .config import LaserConfig
 
-_CHUNK = 256  # beams per block: bounds the (beams x segments) temporaries
+_BLOCK = 1 << 17  # beams x segments per block: bounds the temporaries
 
 
 def beam_angles(fov_deg: float, beams: int) -> FloatArray:
@@ -35,14 +35,15 @@ def ray_segments(origin: FloatArray, directions: FloatArray, segments: FloatArra
         return out
     a = s[:, :2] - o  # (M, 2) segment start relative to the origin
     e = s[:, 2:] - s[:, :2]  # (M, 2) segment direction
-    for start in range(0, d.shape[0], _CHUNK):
-        dd = d[start : start + _CHUNK]
+    chunk = max(1, _BLOCK // s.shape[0])
+    for start in range(0, d.shape[0], chunk):
+        dd = d[start : start + chunk]
         denom = dd[:, None, 0] * e[None, :, 1] - dd[:, None, 1] * e[None, :, 0]  # cross(d, e)
         with np.errstate(invalid="ignore", divide="ignore"):
             t = (a[None, :, 0] * e[None, :, 1] - a[None, :, 1] * e[None, :, 0]) / denom  # cross(a, e) / cross(d, e)
             u = (a[None, :, 0] * dd[:, None, 1] - a[None, :, 1] * dd[:, None, 0]) / denom  # cross(a, d) / cross(d, e)
         hit = (denom != 0.0) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
-        out[start : start + _CHUNK] = np.where(hit, t, np.inf).min(axis=1)
+        out[start : start + chunk] = np.where(hit, t, np.inf).min(axis=1)
     return out
 
 
