@@ -6,6 +6,8 @@ chair (a 0.45 m disc) driving at 0.6 m/s with a 683-beam 240-degree 5.6 m laser 
 (``ir-sim``): the same walls as line strings, the people as ``sfm`` obstacles, a ``diff`` robot with
 its ``lidar2d`` of the same beams and range, headless. Also reported: the real-time factor of one full
 closed-loop trial of ``corridor_group`` (user, assistant with the default planner, proposed sharing).
+Both sides run in interleaved rounds and report their best round, so that load from other processes
+on the machine affects the ratio less.
 """
 
 from __future__ import annotations
@@ -66,17 +68,21 @@ def corridor_episode() -> Episode:
     return Episode(world, "none", "direct")
 
 
-def _ours(steps: int) -> float:
-    ep = corridor_episode()
-    ep.reset(0)
-    for _ in range(20):
-        ep.advance(0.6, 0.0)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        if ep.done:  # the chair reached the corridor's end: start again
-            ep.reset(0)
-        ep.advance(0.6, 0.0)
-    return steps / (time.perf_counter() - t0)
+class _Ours:
+    def __init__(self) -> None:
+        self.ep = corridor_episode()
+        self.ep.reset(0)
+        for _ in range(20):
+            self.ep.advance(0.6, 0.0)
+
+    def rate(self, steps: int) -> float:
+        ep = self.ep
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            if ep.done:  # the chair reached the corridor's end: start again
+                ep.reset(0)
+            ep.advance(0.6, 0.0)
+        return steps / (time.perf_counter() - t0)
 
 
 def _irsim_yaml() -> str:
@@ -100,13 +106,17 @@ def _irsim_yaml() -> str:
     )
 
 
-def _irsim(steps: int) -> tuple[float | None, str]:
+def _compare(steps: int, peer_steps: int, rounds: int) -> tuple[float, float | None, str]:
+    """Best steps/s of ours and of IR-SIM over ``rounds`` interleaved rounds (robust to other load)."""
+    ours = _Ours()
     try:
         import irsim
     except ImportError as exc:
-        return None, f"ir-sim not installed ({exc}); pip install 'wheelchair-assist[bench]'"
+        best = max(ours.rate(steps // rounds) for _ in range(rounds))
+        return best, None, f"ir-sim not installed ({exc}); pip install 'wheelchair-assist[bench]'"
     import logging
 
+    best_ours, best_peer = 0.0, 0.0
     with tempfile.TemporaryDirectory() as tmp:
         f = Path(tmp) / "corridor.yaml"
         f.write_text(_irsim_yaml(), encoding="utf-8")
@@ -115,15 +125,18 @@ def _irsim(steps: int) -> tuple[float | None, str]:
         try:
             for _ in range(20):
                 env.step()
-            t0 = time.perf_counter()
-            for _ in range(steps):
-                env.step()
-            rate = steps / (time.perf_counter() - t0)
+            for _ in range(rounds):
+                best_ours = max(best_ours, ours.rate(max(1, steps // rounds)))
+                n = max(1, peer_steps // rounds)
+                t0 = time.perf_counter()
+                for _ in range(n):
+                    env.step()
+                best_peer = max(best_peer, n / (time.perf_counter() - t0))
         finally:
             logging.disable(logging.NOTSET)
             env.end(0)
     version = getattr(irsim, "__version__", "")
-    return rate, f"ir-sim {version}".strip()
+    return best_ours, best_peer, f"ir-sim {version}".strip()
 
 
 def closed_loop_rtf(timeout: float) -> dict[str, Any]:
@@ -144,8 +157,7 @@ def closed_loop_rtf(timeout: float) -> dict[str, Any]:
 def run(steps: int = 1000, quick: bool = False) -> dict[str, Any]:
     if quick:
         steps = min(steps, 100)
-    ours = _ours(steps)
-    peer, peer_name = _irsim(max(20, steps // 4))
+    ours, peer, peer_name = _compare(steps, max(20, steps // 4), 2 if quick else 5)
     report: dict[str, Any] = {
         "benchmark": "sim",
         "people": len(PEOPLE_START),

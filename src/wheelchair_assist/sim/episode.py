@@ -283,9 +283,11 @@ class Episode:
         if near is not None:
             d = np.hypot(snap.xy[:, 0] - self.pose[0], snap.xy[:, 1] - self.pose[1])
             in_reach = keep & (d <= near)
-            # A group counts when any member is near: keep all its members for its focus.
+            # A group counts when any member is within its reach (its space can be wider than a person's):
+            # keep all its members for its focus.
+            group_reach = keep & (d <= near + 4.0)
             for g in snap.groups:
-                if in_reach[list(g.members)].any():
+                if group_reach[list(g.members)].any():
                     in_reach[list(g.members)] = True
             keep = keep & in_reach
         idx = np.nonzero(keep)[0]
@@ -377,7 +379,8 @@ class Episode:
             events.append(Collision(self.t, "wall" if kind == "wall" else "person", with_id))
         # Spaces reach at most a few metres: people farther away cannot be entered this step.
         c = self.cfg.social
-        reach = self.footprint.bounding_radius + 3.0 * max(c.sigma_front, c.sigma_side) + 1.0
+        widest = max(c.sigma_front, c.sigma_rear, c.sigma_side) * math.sqrt(-2.0 * math.log(c.tau_s))
+        reach = self.footprint.bounding_radius + widest + self.world.sim.encroachment_release + 0.25
         scene, ids, group_ids = self.true_scene(snap, near=reach)
         space_gaps: dict[ContactKey, float] = {}
         if ids or group_ids:
