@@ -77,5 +77,5 @@ def test_constant_velocity_prediction() -> None:
     assert model.headings == pytest.approx([math.pi / 2, 1.0, 0.0])  # walking: direction of motion
     pos, sig = model.people_at(np.array([12.0]))
     assert pos[0, 0] == pytest.approx([0.0, 1.0]) and sig[0, 0] == pytest.approx(math.sqrt(0.01 + 0.36))
-    assert sig[0, 1] == pytest.approx(math.sqrt(0.01 + 0.01))  # standing: slower growth
+    assert sig[0, 1] == pytest.approx(math.sqrt(0.01 + 0.04**2))  # standing: slower growth
     assert model.groups_at(np.array([12.0]))[0, 0] == pytest.approx([2.0, 0.5])

@@ -119,11 +119,8 @@ def test_reroot_keeps_the_executed_subtree_and_refreshes_risks() -> None:
     first = planner.plan(PlanRequest(0.0, np.zeros(3), (0.0, 0.0), goal, scene))
     nodes_before = planner.nodes()
     parents_before = planner.node_parents()
-    branch_second = int(
-        np.flatnonzero(
-            np.isclose(nodes_before[:, 5], first.path.t[2]) & np.isclose(nodes_before[:, 0], first.path.x[2])
-        )[0]
-    )
+    branch_second = int(planner.branch_nodes()[2])
+    assert np.allclose(nodes_before[branch_second, :3], first.path.poses[2])
     # The subtree of the node the chair reaches at t = 0.6 s.
     sub = {branch_second}
     for i in range(len(nodes_before)):

@@ -35,7 +35,7 @@ def test_errors_and_law_golden() -> None:
 @pytest.mark.parametrize(("v", "w"), [(0.6, 0.0), (0.5, 0.4)])
 def test_converges_from_an_offset_start(v: float, w: float) -> None:
     path = reference_path(v, w, 30.0)
-    tracker = KanayamaTracker(TrackingConfig())
+    tracker = KanayamaTracker(TrackingConfig(reference="time"))
     pose = np.array([-0.3, 0.4, 0.3])
     dt = 0.02
     errors = []
@@ -54,3 +54,26 @@ def test_converges_from_an_offset_start(v: float, w: float) -> None:
     # The position error shrinks over time (compare the first and last thirds).
     n = len(err) // 3
     assert err[-n:, 0].mean() < 0.1 * err[:n, 0].mean()
+
+
+def test_progress_reference_follows_the_path_at_another_speed() -> None:
+    """The user keeps the speed: the chair drives the path's shape at its own pace (here 1.3x faster, for
+    6 s: within the 2 s the progress search looks ahead; the assistant re-plans every 0.2 s)."""
+    path = reference_path(0.5, 0.4, 30.0)  # a circle of radius 1.25 m
+    tracker = KanayamaTracker(TrackingConfig())
+    pose = np.zeros(3)
+    dt = 0.02
+    radial = []
+    for k in range(int(6.0 / dt)):
+        _, cmd_w = tracker.command(pose, path, k * dt)
+        pose = integrate_arc(pose, 0.65, max(-1.0, min(1.0, cmd_w)), dt)  # the chair's speed is not the plan's
+        radial.append(abs(math.hypot(pose[0], pose[1] - 1.25) - 1.25))
+    assert max(radial[100:]) < 0.1
+    timed = KanayamaTracker(TrackingConfig(reference="time"))
+    pose = np.zeros(3)
+    radial_t = []
+    for k in range(int(6.0 / dt)):
+        _, cmd_w = timed.command(pose, path, k * dt)
+        pose = integrate_arc(pose, 0.65, max(-1.0, min(1.0, cmd_w)), dt)
+        radial_t.append(abs(math.hypot(pose[0], pose[1] - 1.25) - 1.25))
+    assert max(radial_t[100:]) > 2 * max(radial[100:])  # the clock-time reference lags and cuts the circle

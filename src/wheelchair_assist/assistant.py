@@ -22,11 +22,11 @@ import numpy as np
 
 from .config import AssistantConfig
 from .control import KanayamaTracker, axes_to_command, joystick_direction, read_axes
-from .danger import danger_distance_from_config
+from .danger import danger_distance_from_config, free_goals
 from .geometry import FloatArray, TimedPath
 from .intention import IntentionEstimate, IntentionEstimator
 from .planning import Planner, PlanRequest, PlanResult, PlanStatus, Scene
-from .sharing import assistance_gains, blend, clip_command
+from .sharing import ALPHA_V_MAX, assistance_gains, blend, clip_command
 from .social import Group, Person, SocialScene
 
 
@@ -273,14 +273,29 @@ class Assistant:
         presets, bad = _valid_points(obs.preset_goals, 3)
         if bad:
             self.rejected["preset_goals"] += bad
-        estimate = self.intention.update(pose, phi_star, presets)
+        fp = self.config.chair.footprint
+
+        def is_free(goals: FloatArray) -> FloatArray:
+            return free_goals(
+                pose[:2],
+                goals,
+                fp,
+                points=scene.points,
+                segments=scene.segments,
+                contours=scene.social.contour_array,
+            )
+
+        estimate = self.intention.update(pose, phi_star, presets, is_free)
         self._last_plan_t = obs.t
         result: PlanResult | None = None
         if estimate.goal is None:
             flags.add(Flag.NO_GOAL)
         elif self.planner is not None and self.config.sharing.policy != "none":
             velocity = obs.velocity if obs.velocity is not None else self._prev
-            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene)
+            # Under the proposed sharing the user keeps at least (1 - alpha_v) of the speed: tell the planner.
+            v_op = axes_to_command(reading.jx, reading.jy, self.config.chair)[0]
+            keep = 0.0 if self.config.sharing.policy == "uniform" else (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
+            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene, min_speed=keep)
             try:
                 result = self.planner.plan(request)
             except Exception as exc:  # the control loop must survive any planner fault

@@ -170,7 +170,9 @@ class IntentionConfig:
     """Short-term goal estimation (DESIGN 5).
 
     ``prior = "linear"`` is the paper's simulation prior ``max(0, 1 - d / prior_range)``; ``"inverse"``
-    is eq. 6, ``1 / d``. ``delta`` is the random goal's prior.
+    is eq. 6, ``1 / d``. ``delta`` is the random goal's prior. A kept goal is abandoned when the
+    joystick points more than ``reject_angle`` (rad) away from it; a random goal is drawn among
+    ``goal_tries`` candidates so that it lies in free space.
     """
 
     r_min: float = 1.5
@@ -181,9 +183,12 @@ class IntentionConfig:
     delta: float = 0.05
     d_min: float = 0.5
     d_max: float = 3.0
+    reject_angle: float = 1.0
+    goal_tries: int = 16
 
     def __post_init__(self) -> None:
-        _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max")
+        _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max", "reject_angle")
+        _positive_int(self, "goal_tries")
         if self.r_min >= self.r_max:
             raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")
         if self.phi_r > math.pi:
@@ -196,14 +201,23 @@ class IntentionConfig:
 
 @dataclass(frozen=True)
 class TrackingConfig:
-    """Kanayama gains (DESIGN 7). ``k_theta = None`` means ``2 sqrt(k_y)`` (critical damping)."""
+    """Kanayama gains (DESIGN 7). ``k_theta = None`` means ``2 sqrt(k_y)`` (critical damping).
+
+    ``reference = "progress"`` tracks the path at the chair's progress (the path time whose pose is nearest
+    the chair within ``[t - progress_back, t + progress_ahead]`` s); ``"time"`` at the clock time.
+    """
 
     k_x: float = 1.0
     k_y: float = 4.0
     k_theta: float | None = None
+    reference: Literal["progress", "time"] = "progress"
+    progress_back: float = 1.0
+    progress_ahead: float = 2.0
 
     def __post_init__(self) -> None:
         _positive(self, "k_x", "k_y")
+        _non_negative(self, "progress_back", "progress_ahead")
+        _choice(self, "reference", ("progress", "time"))
         if self.k_theta is not None:
             _positive(self, "k_theta")
 
@@ -244,7 +258,9 @@ class PlannerConfig:
     social contours, and ``social_margin`` inflates the footprint for the social field. At most
     ``keep_nodes`` nodes are kept from one cycle to the next (the shallowest ones), which bounds the cost
     of refreshing their risks. ``stop_at_goal`` ends a cycle as soon as a node within ``goal_tolerance``
-    of the goal is grown.
+    of the goal is grown. A goal-biased sample also grows a greedy chain of up to ``connect_steps`` nodes
+    toward the goal (0: off). Plans use speeds in ``[v_min, v_max]`` (m/s, ``v_max`` also bounded by the
+    chair's): 0.5 m/s, a cautious pace among people; the user may drive faster under the proposed sharing.
     """
 
     dt: float = 0.3
@@ -253,8 +269,12 @@ class PlannerConfig:
     n_omega: int = 5
     w_risk: float = 2.0
     rotation_weight: float = 0.5
+    w_time: float = 0.05
+    w_smooth: float = 0.1
+    switch_margin: float = 0.2
     window: float = 5.0
     goal_bias: float = 0.02
+    connect_steps: int = 12
     node_budget: int = 500
     max_nodes: int = 20000
     keep_nodes: int = 2500
@@ -268,11 +288,12 @@ class PlannerConfig:
     person_radius: float = 0.25
     prediction_sigma0: float = 0.1
     prediction_sigma_rate: float = 0.2
-    prediction_sigma_rate_standing: float = 0.05
+    prediction_sigma_rate_standing: float = 0.02
     prediction_sigma_max: float = 0.8
     social_weight: float = 0.01
     social_margin: float = 0.05
     v_min: float = -0.1
+    v_max: float = 0.5
     grid_resolution: float = 0.05
     grid_size: float = 12.0
 
@@ -288,11 +309,15 @@ class PlannerConfig:
             "grid_resolution",
             "grid_size",
             "prediction_sigma_max",
+            "v_max",
         )
         _non_negative(
             self,
             "w_risk",
             "rotation_weight",
+            "w_time",
+            "w_smooth",
+            "switch_margin",
             "prediction_sigma0",
             "prediction_sigma_rate",
             "prediction_sigma_rate_standing",
@@ -300,6 +325,8 @@ class PlannerConfig:
             "social_margin",
         )
         _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "keep_nodes", "batch")
+        if isinstance(self.connect_steps, bool) or not isinstance(self.connect_steps, int) or self.connect_steps < 0:
+            raise ConfigError(f"connect_steps must be a whole number >= 0, got {self.connect_steps!r}", "connect_steps")
         _unit_interval(self, "goal_bias")
         _unit_interval(self, "risk_max", open_low=True)
         if self.time_cap_s is not None:

@@ -26,6 +26,7 @@ from .geometry import (
     points_in_polygons,
     polygons_array,
     polygons_edges,
+    segments_intersect,
     to_local,
 )
 
@@ -179,4 +180,43 @@ def danger_distance_from_config(
     )
 
 
-__all__ = ["clip_segments_to_half_plane", "danger_distance", "danger_distance_from_config"]
+def free_goals(
+    origin: FloatArray,
+    goals: FloatArray,
+    footprint: Footprint,
+    *,
+    points: FloatArray | None = None,
+    segments: FloatArray | None = None,
+    contours: FloatArray | Sequence[FloatArray] = (),
+    margin: float = 0.1,
+    sight_margin: float = 0.15,
+) -> FloatArray:
+    """Which goal positions ``(M, 2)`` the chair could reach from ``origin (2,)``: ``(M,)`` bool.
+
+    A goal is free when the footprint there keeps ``margin`` (m) from every obstacle point and wall and
+    stays out of every social contour, and when the straight line to it crosses no wall and passes no
+    obstacle point closer than ``sight_margin`` (it is in the open, not behind a wall).
+    """
+    g = np.asarray(goals, dtype=float).reshape(-1, 2)
+    o = np.asarray(origin, dtype=float).reshape(2)
+    pts = _EMPTY_POINTS if points is None else np.asarray(points, dtype=float).reshape(-1, 2)
+    seg = _EMPTY_SEGMENTS if segments is None else np.asarray(segments, dtype=float).reshape(-1, 4)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    seg = seg[np.isfinite(seg).all(axis=1)]
+    poses = np.column_stack([g, np.zeros(g.shape[0])])
+    ok = np.ones(g.shape[0], dtype=bool)
+    if pts.shape[0]:
+        ok &= footprint.clearance_points(poses, pts) > margin
+        lines = np.column_stack([np.broadcast_to(o, g.shape), g])
+        ok &= point_segment_distances(pts, lines).min(axis=0) > sight_margin
+    if seg.shape[0]:
+        ok &= footprint.clearance_segments(poses, seg) > margin
+        lines = np.column_stack([np.broadcast_to(o, g.shape), g])
+        ok &= ~segments_intersect(lines, seg).any(axis=1)
+    polys = polygons_array(contours)
+    if polys.shape[0]:
+        ok &= footprint.clearance_regions(poses, polys) > 0.0
+    return ok
+
+
+__all__ = ["clip_segments_to_half_plane", "danger_distance", "danger_distance_from_config", "free_goals"]

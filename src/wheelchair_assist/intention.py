@@ -9,25 +9,59 @@ probable candidate and its posterior ``P_g`` the confidence.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .config import IntentionConfig
-from .geometry import FloatArray, wrap_angle
+from .geometry import BoolArray, FloatArray, wrap_angle
+
+FreeSpace = Callable[[FloatArray], BoolArray]
+"""A predicate on candidate goal positions ``(M, 2)``: which can the chair reach (``(M,)`` bool)."""
 
 
-def sample_random_goal(pose: FloatArray, phi_star: float, cfg: IntentionConfig, rng: np.random.Generator) -> FloatArray:
-    """A goal ``(x, y, theta)`` uniform (by area) in the annular sector around the chair.
-
-    Radius in ``[r_min, r_max]``, bearing in ``phi_star +/- phi_r`` (world frame, rad); its heading is
-    the bearing from the chair to it.
-    """
+def sample_sector(
+    pose: FloatArray, phi_star: float, half_angle: float, cfg: IntentionConfig, rng: np.random.Generator, n: int
+) -> FloatArray:
+    """``n`` goals ``(n, 3)`` uniform by area in the annular sector ``[r_min, r_max]`` x
+    ``phi_star +/- half_angle`` around the chair; each heading is its bearing from the chair."""
     p = np.asarray(pose, dtype=float).reshape(3)
-    u, b = rng.random(2)
-    r = math.sqrt(cfg.r_min**2 + u * (cfg.r_max**2 - cfg.r_min**2))
-    bearing = float(wrap_angle(phi_star + (2.0 * b - 1.0) * cfg.phi_r))
-    return np.array([p[0] + r * math.cos(bearing), p[1] + r * math.sin(bearing), bearing])
+    u = rng.random((n, 2))
+    r = np.sqrt(cfg.r_min**2 + u[:, 0] * (cfg.r_max**2 - cfg.r_min**2))
+    bearing = wrap_angle(phi_star + (2.0 * u[:, 1] - 1.0) * half_angle)
+    return np.stack([p[0] + r * np.cos(bearing), p[1] + r * np.sin(bearing), bearing], axis=1)
+
+
+def sample_random_goal(
+    pose: FloatArray,
+    phi_star: float,
+    cfg: IntentionConfig,
+    rng: np.random.Generator,
+    is_free: FreeSpace | None = None,
+) -> FloatArray:
+    """The random goal ``X_r = (x, y, theta)``: uniform (by area) in the annular sector around the chair,
+    radius in ``[r_min, r_max]``, bearing in ``phi_star +/- phi_r`` (world frame, rad); its heading is the
+    bearing from the chair to it.
+
+    With ``is_free``, the goal must be reachable: ``goal_tries`` candidates are drawn and the first free
+    one is kept; when the sector is blocked (a wall ahead), the sector is widened (doubling the half-angle,
+    up to pi/2) toward the free space nearest the joystick direction. When nothing is free the first
+    candidate of the original sector is returned.
+    """
+    first = sample_sector(pose, phi_star, cfg.phi_r, cfg, rng, 1 if is_free is None else cfg.goal_tries)
+    if is_free is None:
+        return np.asarray(first[0])
+    half = cfg.phi_r
+    cand = first
+    while True:
+        ok = np.asarray(is_free(cand[:, :2]), dtype=bool)
+        if ok.any():
+            return np.asarray(cand[int(np.argmax(ok))])
+        if half >= math.pi / 2:
+            return np.asarray(first[0])
+        half = min(math.pi / 2, 2.0 * half)
+        cand = sample_sector(pose, phi_star, half, cfg, rng, cfg.goal_tries)
 
 
 def likelihood(pose: FloatArray, phi_star: float, goals: FloatArray) -> FloatArray:
@@ -93,12 +127,15 @@ def posterior(
     return np.asarray(post / total)
 
 
-def needs_new_goal(distance: float | None, distance_at_choice: float, cfg: IntentionConfig) -> bool:
-    """The re-prediction rule: no goal yet, goal reached (``d < d_min``), or out of reach
-    (``d >= max(d_max, d_0)``)."""
+def needs_new_goal(
+    distance: float | None, distance_at_choice: float, cfg: IntentionConfig, off_angle: float = 0.0
+) -> bool:
+    """The re-prediction rule: no goal yet, goal reached (``d < d_min``), out of reach
+    (``d >= max(d_max, d_0)``), or abandoned: the joystick points more than ``reject_angle`` away from the
+    bearing to the goal (``off_angle``, rad)."""
     if distance is None:
         return True
-    return distance < cfg.d_min or distance >= max(cfg.d_max, distance_at_choice)
+    return distance < cfg.d_min or distance >= max(cfg.d_max, distance_at_choice) or off_angle > cfg.reject_angle
 
 
 @dataclass(frozen=True)
@@ -149,10 +186,15 @@ class IntentionEstimator:
         return self._last
 
     def update(
-        self, pose: FloatArray, phi_star: float | None, preset_goals: FloatArray | None = None
+        self,
+        pose: FloatArray,
+        phi_star: float | None,
+        preset_goals: FloatArray | None = None,
+        is_free: FreeSpace | None = None,
     ) -> IntentionEstimate:
         """Estimate for the chair at ``pose (3,)`` with joystick direction ``phi_star`` (world, rad) or
-        ``None`` when the stick is at rest. ``preset_goals`` is ``(n, 3)``."""
+        ``None`` when the stick is at rest. ``preset_goals`` is ``(n, 3)``; ``is_free`` (optional) keeps
+        random goals out of obstacles (see :func:`sample_random_goal`)."""
         presets = np.zeros((0, 3)) if preset_goals is None else np.asarray(preset_goals, float).reshape(-1, 3)
         p = np.asarray(pose, dtype=float).reshape(3)
         if phi_star is None or not math.isfinite(phi_star):
@@ -167,8 +209,11 @@ class IntentionEstimator:
             return self._last
         st = self.state
         dist = None if st.goal is None else math.hypot(st.goal[0] - p[0], st.goal[1] - p[1])
-        if needs_new_goal(dist, st.d0, self.cfg):
-            x_r = sample_random_goal(p, phi_star, self.cfg, self.rng)
+        off = 0.0
+        if st.goal is not None and dist is not None and dist > 1e-9:
+            off = abs(float(wrap_angle(math.atan2(st.goal[1] - p[1], st.goal[0] - p[0]) - phi_star)))
+        if needs_new_goal(dist, st.d0, self.cfg, off):
+            x_r = sample_random_goal(p, phi_star, self.cfg, self.rng, is_free)
             post = posterior(p, phi_star, x_r, presets, self.cfg)
             candidates = np.vstack([x_r[None, :], presets])
             k = int(np.argmax(post))
@@ -196,6 +241,7 @@ class IntentionEstimator:
 
 
 __all__ = [
+    "FreeSpace",
     "IntentionEstimate",
     "IntentionEstimator",
     "IntentionState",
@@ -204,4 +250,5 @@ __all__ = [
     "posterior",
     "preset_prior",
     "sample_random_goal",
+    "sample_sector",
 ]

@@ -52,7 +52,7 @@ class ConstantVelocityModel:
         stamp: float,
         sigma0: float = 0.1,
         rate: float = 0.3,
-        rate_standing: float = 0.05,
+        rate_standing: float = 0.02,
         moving_speed: float = 0.1,
         sigma_max: float = np.inf,
     ) -> None:

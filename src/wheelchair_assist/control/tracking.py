@@ -46,14 +46,27 @@ def kanayama(
 
 
 class KanayamaTracker:
-    """Tracks a :class:`TimedPath`: the reference at time ``t`` and the law's command toward it."""
+    """Tracks a :class:`TimedPath`: the reference at the chair's progress along it (or at the clock time)
+    and the law's command toward it.
+
+    The user keeps most of the speed (``alpha_v <= 0.316``), so the chair is often ahead of or behind the
+    plan's timing; tracking the point it has reached keeps the steering in step with the path's shape.
+    """
 
     def __init__(self, cfg: TrackingConfig) -> None:
         self.cfg = cfg
 
+    def reference_time(self, pose: FloatArray, path: TimedPath, t: float) -> float:
+        """The path time to track at clock time ``t``: ``t`` itself (``reference = "time"``) or the chair's
+        progress, the path time nearest the chair within ``[t - progress_back, t + progress_ahead]``."""
+        if self.cfg.reference == "time":
+            return t
+        p = np.asarray(pose, dtype=float)
+        return path.closest_time(p[:2], t - self.cfg.progress_back, t + self.cfg.progress_ahead)
+
     def command(self, pose: FloatArray, path: TimedPath, t: float) -> tuple[float, float]:
         """``(v_r', omega_r')`` (m/s, rad/s) that steer the chair at ``pose`` onto ``path`` at time ``t``."""
-        ref, v_r, w_r = path.reference(t)
+        ref, v_r, w_r = path.reference(self.reference_time(pose, path, t))
         v, w = kanayama(np.asarray(pose, dtype=float), ref, v_r, w_r, self.cfg.k_x, self.cfg.k_y, self.cfg.gain_theta)
         vf, wf = float(v), float(w)
         if not (math.isfinite(vf) and math.isfinite(wf)):

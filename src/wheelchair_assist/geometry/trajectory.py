@@ -85,6 +85,25 @@ class TimedPath:
         pose[2] = wrap_angle(float(pose[2]))
         return pose, float(self.v[k]), float(self.omega[k])
 
+    def references(self, times: FloatArray) -> FloatArray:
+        """Reference poses ``(T, 3)`` at ``times (T,)``, vectorised :meth:`reference` (clamped to the span)."""
+        tt = np.clip(np.asarray(times, dtype=float).reshape(-1), self.t[0], self.t[-1])
+        k = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, len(self) - 1)
+        tau = tt - self.t[k]
+        return integrate_arc(self.poses[k], self.v[k], self.omega[k], tau)
+
+    def closest_time(self, xy: FloatArray, t_from: float, t_to: float, step: float = 0.05) -> float:
+        """The time in ``[t_from, t_to]`` (clamped to the path) whose reference position is nearest the
+        point ``xy (2,)``, searched every ``step`` s (the chair's progress along the path)."""
+        lo = max(float(self.t[0]), t_from)
+        hi = min(float(self.t[-1]), t_to)
+        if hi <= lo:
+            return lo
+        times = np.arange(lo, hi + step * 0.5, step)
+        ref = self.references(times)
+        d2 = (ref[:, 0] - xy[0]) ** 2 + (ref[:, 1] - xy[1]) ** 2
+        return float(times[int(np.argmin(d2))])
+
     def after(self, time: float) -> TimedPath:
         """The part of the path from the sample at or before ``time`` onward."""
         k = max(0, int(np.searchsorted(self.t, time, side="right") - 1))

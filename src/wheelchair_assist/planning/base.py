@@ -58,13 +58,18 @@ class PlanDiagnostics:
 
 @dataclass(frozen=True)
 class PlanRequest:
-    """Plan from ``pose (3,)`` moving at ``velocity = (v, omega)`` at time ``t`` (s) toward ``goal (3,)``."""
+    """Plan from ``pose (3,)`` moving at ``velocity = (v, omega)`` at time ``t`` (s) toward ``goal (3,)``.
+
+    ``min_speed`` (m/s) is the speed the chair will keep whatever the plan says (the user's share of it
+    under the proposed sharing): plans slower than that could not be followed.
+    """
 
     t: float
     pose: FloatArray
     velocity: tuple[float, float]
     goal: FloatArray
     scene: Scene
+    min_speed: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -37,8 +37,11 @@ _KD_NEIGHBOURS = 8
 _KD_REBUILD = 128
 
 
-def control_grid(value: FloatArray, rate: float, dt: float, low: float, high: float, n: int) -> FloatArray:
-    """Inclusive grids ``(K, n)`` of controls reachable from ``value (K,)`` within ``rate * dt``.
+def control_grid(
+    value: FloatArray, rate: float, dt: float, low: FloatArray | float, high: FloatArray | float, n: int
+) -> FloatArray:
+    """Inclusive grids ``(K, n)`` of controls reachable from ``value (K,)`` within ``rate * dt``; the limits
+    ``low``/``high`` are scalars or ``(K,)``.
 
     The grid spans ``[value - rate dt, value + rate dt]`` clipped to ``[low, high]``, both ends
     included; when zero lies inside the window the interior grid value closest to it is set to exactly
@@ -108,6 +111,7 @@ class _Tree:
         self.depth = np.zeros(capacity, dtype=np.int64)
         self.node_risk = np.zeros(capacity)
         self.path_risk = np.zeros(capacity)
+        self.effort = np.zeros(capacity)  # sum of |control changes| from the root (m/s + rad/s)
         self.tried = np.zeros((capacity, n_controls), dtype=bool)
         self.is_open = np.zeros(capacity, dtype=bool)
         self.n = 0
@@ -124,12 +128,16 @@ class _Tree:
         self.depth[idx] = depth
         self.node_risk[idx] = node_risk
         self.path_risk[idx] = path_risk
+        par = np.maximum(parents, 0)
+        change = np.abs(states[:, 3] - self.state[par, 3]) + np.abs(states[:, 4] - self.state[par, 4])
+        self.effort[idx] = np.where(parents >= 0, self.effort[par] + change, 0.0)
         self.tried[idx] = False
         self.n += k
         return idx
 
-    def keep(self, mask: np.ndarray) -> None:
-        """Keep the nodes where ``mask`` holds (a subtree with its root first), renumbered in order."""
+    def keep(self, mask: np.ndarray) -> IntArray:
+        """Keep the nodes where ``mask`` holds (a subtree with its root first), renumbered in order; returns
+        the old-to-new index map (-1 for dropped nodes)."""
         old = np.flatnonzero(mask[: self.n])
         remap = np.full(self.n, -1, dtype=np.int64)
         remap[old] = np.arange(old.size)
@@ -140,10 +148,12 @@ class _Tree:
         self.depth[:k] = self.depth[old] - self.depth[old[0]]
         self.node_risk[:k] = self.node_risk[old]
         self.path_risk[:k] = self.path_risk[old]
+        self.effort[:k] = self.effort[old] - self.effort[old[0]]
         self.tried[:k] = self.tried[old]
         self.is_open[:k] = self.is_open[old]
         self.n = k
         self.parent[0] = -1
+        return remap
 
     def subtree_mask(self, root: int) -> np.ndarray:
         keep = np.zeros(self.n, dtype=bool)
@@ -187,6 +197,8 @@ class RiskRRT:
         self._goal: FloatArray | None = None
         self._branch: list[int] = []
         self._best = -1
+        self._prev_best = -1
+        self._min_speed = 0.0
         self.risk_model: RiskModel | None = None
         self.last_diagnostics = PlanDiagnostics()
 
@@ -209,6 +221,7 @@ class RiskRRT:
         v0, w0 = (float(request.velocity[0]), float(request.velocity[1]))
         if not (np.isfinite(pose).all() and np.isfinite(goal).all() and math.isfinite(v0) and math.isfinite(w0)):
             return PlanResult(None, PlanStatus.FAILED, 1.0, PlanDiagnostics(stop_reason=StopReason.NOT_RUN))
+        self._min_speed = max(0.0, float(request.min_speed)) if math.isfinite(request.min_speed) else 0.0
         rebuilt = self._reroot_or_rebuild(request.t, pose, (v0, w0), goal)
         root = self._tree.state[0]
         self.risk_model = RiskModel(
@@ -245,6 +258,10 @@ class RiskRRT:
         """``(N, 6)`` node states ``(x, y, theta, v, omega, t)``."""
         return self._tree.state[: self._tree.n, :6].copy()
 
+    def branch_nodes(self) -> IntArray:
+        """Indices of the nodes of the last returned path, root first."""
+        return np.array(self._branch, dtype=np.int64)
+
     def node_parents(self) -> IntArray:
         return self._tree.parent[: self._tree.n].copy()
 
@@ -264,33 +281,44 @@ class RiskRRT:
     # -- the cycle ----------------------------------------------------------------------------------
 
     def _reroot_or_rebuild(self, now: float, pose: FloatArray, velocity: tuple[float, float], goal: FloatArray) -> bool:
+        """Re-root at the node the chair has reached on the last branch and keep its subtree; or, when the
+        goal moved, keep only the rest of the last branch (the chair is committed to it) and grow a new
+        tree around it; or rebuild from the chair's state when it is off the path. True when rebuilt."""
         tree = self._tree
         cfg = self.cfg
         goal_changed = self._goal is None or float(np.hypot(*(self._goal[:2] - goal[:2]))) > 1e-6
-        rebuild = tree.n == 0 or goal_changed or len(self._branch) < 1
-        if not rebuild:
+        self._goal = goal.copy()
+        self._prev_best = -1
+        on_path = False
+        if tree.n and self._branch:
             branch = np.array(self._branch)
             times = tree.state[branch, 5]
-            k = int(np.searchsorted(times, now + 1e-9, side="right") - 1)
-            k = max(0, k)
+            k = max(0, int(np.searchsorted(times, now + 1e-9, side="right") - 1))
             root = int(branch[k])
             ref = integrate_arc(tree.state[root, :3], *self._next_control(branch, k), max(0.0, now - times[k]))
-            if math.hypot(ref[0] - pose[0], ref[1] - pose[1]) > cfg.off_path_tolerance or now - times[k] > cfg.dt * 2:
-                rebuild = True
-            else:
-                mask = tree.subtree_mask(root) if root != 0 else np.ones(tree.n, dtype=bool)
-                if np.count_nonzero(mask) > cfg.keep_nodes:
-                    mask &= _shallowest(tree.depth[: tree.n], mask, cfg.keep_nodes)
-                if root != 0 or not mask.all():
-                    tree.keep(mask)
-                self._branch = [0]
-        self._goal = goal.copy()
-        if rebuild:
+            lag = now - times[k]
+            on_path = math.hypot(ref[0] - pose[0], ref[1] - pose[1]) <= cfg.off_path_tolerance and lag <= cfg.dt * 2
+        if not on_path:
             tree.n = 0
             state = np.array([[pose[0], pose[1], pose[2], velocity[0], velocity[1], now]])
             tree.add(state, np.array([-1]), np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64))
             self._branch = [0]
-        return rebuild
+            return True
+        if goal_changed:
+            mask = np.zeros(tree.n, dtype=bool)
+            mask[branch[k:]] = True
+            # A kept branch keeps none of its siblings: its nodes may be expanded again.
+            tree.keep(mask)
+            tree.tried[: tree.n] = False
+        else:
+            mask = tree.subtree_mask(root) if root != 0 else np.ones(tree.n, dtype=bool)
+            if np.count_nonzero(mask) > cfg.keep_nodes:
+                mask &= _shallowest(tree.depth[: tree.n], mask, cfg.keep_nodes)
+            remap = tree.keep(mask)
+            last = int(branch[-1])
+            self._prev_best = int(remap[last]) if remap[last] >= 0 else -1
+        self._branch = [0]
+        return goal_changed
 
     def _next_control(self, branch: np.ndarray, k: int) -> tuple[float, float]:
         """The control held after ``branch[k]`` (the next node's), or the node's own at the end."""
@@ -324,10 +352,8 @@ class RiskRRT:
     def _grow(self, goal: FloatArray, start: float) -> tuple[int, StopReason]:
         cfg = self.cfg
         tree = self._tree
-        chair = self.chair
         grown = 0
         half = cfg.window / 2.0
-        n_v, n_w = cfg.n_v, cfg.n_omega
         n_c = self._n_controls
         # Nodes that existed when the cycle began are found through a k-d tree (the nearest few by
         # distance, then the full score); nodes grown during the cycle are scored exhaustively.
@@ -359,10 +385,7 @@ class RiskRRT:
             # Every control of the chosen nodes and its end pose; each sample takes the untried control
             # ending closest to it (see _assign_controls for samples that share a node).
             ns = tree.state[chosen]
-            vg = control_grid(ns[:, 3], chair.a_max, cfg.dt, cfg.v_min, chair.v_max, n_v)
-            wg = control_grid(ns[:, 4], chair.alpha_max, cfg.dt, -chair.omega_max, chair.omega_max, n_w)
-            v_all = np.repeat(vg, n_w, axis=1)  # (K, n_v * n_w), index = i_v * n_w + i_w
-            w_all = np.tile(wg, (1, n_v))
+            v_all, w_all = self._controls(ns)
             ends = integrate_arc(ns[:, None, :3], v_all, w_all, cfg.dt)  # (K, C, 3)
             d2 = (ends[..., 0] - samples[:, 0:1]) ** 2 + (ends[..., 1] - samples[:, 1:2]) ** 2
             d2[tree.tried[chosen]] = np.inf
@@ -381,9 +404,75 @@ class RiskRRT:
             self._update_open(idx)
             grown += idx.size
             self._best = self._best_of(idx, goal)
+            goal_rows = np.flatnonzero(u[ok][rows, 2] < cfg.goal_bias) if cfg.connect_steps else np.zeros(0, int)
+            if goal_rows.size and grown < cfg.node_budget and tree.n + cfg.connect_steps <= tree.capacity:
+                # A goal sample also tries to connect greedily from its node: straight, steady branches
+                # toward the goal when the way is free.
+                chain = self._connect(int(nodes[goal_rows[0]]), goal, min(cfg.connect_steps, cfg.node_budget - grown))
+                if chain.size:
+                    grown += chain.size
+                    self._best = self._best_of(chain, goal)
             if cfg.stop_at_goal and self._reached(self._best, goal):
                 return grown, StopReason.GOAL_REACHED
         return grown, StopReason.NODE_BUDGET
+
+    def _controls(self, states: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The control grids ``(K, n_v * n_omega)`` (``v``, ``omega``; index ``i_v * n_omega + i_omega``) of
+        nodes ``states (K, 6+)``. The speed the chair keeps whatever the plan (``min_speed``) bounds the
+        speeds from below once reachable."""
+        cfg, chair = self.cfg, self.chair
+        v_high = min(chair.v_max, cfg.v_max)
+        v_low = np.maximum(cfg.v_min, np.minimum(min(self._min_speed, v_high), states[:, 3] + chair.a_max * cfg.dt))
+        vg = control_grid(states[:, 3], chair.a_max, cfg.dt, v_low, v_high, cfg.n_v)
+        wg = control_grid(states[:, 4], chair.alpha_max, cfg.dt, -chair.omega_max, chair.omega_max, cfg.n_omega)
+        return np.repeat(vg, cfg.n_omega, axis=1), np.tile(wg, (1, cfg.n_v))
+
+    def _connect(self, node: int, goal: FloatArray, steps: int) -> IntArray:
+        """Grow a chain of up to ``steps`` nodes from ``node`` toward the goal, each taking the grid control
+        whose end is closest to it, and stop at the goal or at the first node over ``risk_max``. Returns the
+        new nodes' indices."""
+        tree, cfg = self._tree, self.cfg
+        state = tree.state[node, :6].copy()
+        states, picks = [], []
+        for k in range(steps):
+            v_all, w_all = self._controls(state[None, :])
+            ends = integrate_arc(state[:3], v_all[0], w_all[0], cfg.dt)  # (C, 3)
+            dx, dy = goal[0] - ends[:, 0], goal[1] - ends[:, 1]
+            d2 = dx * dx + dy * dy
+            # Distance plus the heading error toward the goal at the end of the step: a steady approach
+            # rather than the zig-zag of taking the nearest end every time.
+            score = np.sqrt(d2) + cfg.rotation_weight * np.abs(wrap_angle(np.arctan2(dy, dx) - ends[:, 2]))
+            if k == 0:
+                score[tree.tried[node]] = np.inf
+            c = int(np.argmin(score))
+            if not math.isfinite(score[c]):
+                break
+            state = np.array([ends[c, 0], ends[c, 1], ends[c, 2], v_all[0, c], w_all[0, c], state[5] + cfg.dt])
+            states.append(state)
+            picks.append(c)
+            if d2[c] <= cfg.goal_tolerance**2:
+                break
+        if not states:
+            return np.zeros(0, dtype=np.int64)
+        chain = np.array(states)
+        assert self.risk_model is not None
+        risk = self.risk_model.node_risk(chain[:, :2], chain[:, 5])
+        path = 1.0 - (1.0 - tree.path_risk[node]) * np.cumprod(1.0 - risk)
+        over = np.flatnonzero(path > cfg.risk_max)
+        keep = int(over[0]) + 1 if over.size else len(states)
+        added = []
+        parent = node
+        for k in range(keep):
+            tree.tried[parent, picks[k]] = True
+            idx = tree.add(
+                chain[k : k + 1], np.array([parent]), risk[k : k + 1], path[k : k + 1], tree.depth[[parent]] + 1
+            )
+            self._update_open(np.array([parent]))
+            parent = int(idx[0])
+            added.append(parent)
+        out = np.array(added, dtype=np.int64)
+        self._update_open(out)
+        return out
 
     def _reached(self, node: int, goal: FloatArray) -> bool:
         st = self._tree.state[node]
@@ -460,7 +549,10 @@ class RiskRRT:
         return int(cand[np.argmin(self.goal_cost(cand, goal))])
 
     def goal_cost(self, idx: IntArray, goal: FloatArray) -> FloatArray:
-        """``(K,)`` cost of ending a branch at nodes ``idx``: distance to the goal, heading term, risk."""
+        """``(K,)`` cost of ending a branch at nodes ``idx``: distance to the goal (0 within the tolerance), a
+        heading term that fades with the distance, ``w_risk`` times the path risk, ``w_time`` per second of
+        arrival time and ``w_smooth`` times the summed control changes along the branch (straight, steady
+        paths are preferred to the wiggles of random controls)."""
         tree = self._tree
         st = tree.state[idx]
         dist = np.hypot(st[:, 0] - goal[0], st[:, 1] - goal[1])
@@ -472,15 +564,20 @@ class RiskRRT:
             np.where(reached, 0.0, dist)
             + self.cfg.rotation_weight * heading * near
             + self.cfg.w_risk * tree.path_risk[idx]
-            + 1e-3 * (st[:, 5] - tree.state[0, 5])
+            + self.cfg.w_time * (st[:, 5] - tree.state[0, 5])
+            + self.cfg.w_smooth * tree.effort[idx]
         )
 
     def _select_best(self, goal: FloatArray) -> int:
+        """The best node; the end of the last returned branch keeps its place unless another beats it by
+        ``switch_margin`` (hysteresis against flickering between similar branches)."""
         tree = self._tree
         idx = np.flatnonzero(tree.path_risk[: tree.n] <= self.cfg.risk_max)
         if idx.size == 0:
             return 0
         cost = self.goal_cost(idx, goal)
+        if 0 <= self._prev_best < tree.n:
+            cost = np.where(idx == self._prev_best, cost - self.cfg.switch_margin, cost)
         return int(idx[np.argmin(cost)])
 
     def _branch_path(self, branch: list[int]) -> TimedPath:

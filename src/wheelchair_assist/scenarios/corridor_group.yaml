@@ -36,10 +36,16 @@ chair:
 goals:                             # what the assistant is told: the same point (its pre-set goal X_1)
   - meeting_point: 0
     standoff: 0.9
+assistant:
+  intention:
+    # The paper's simulation prior max(0, 1 - d / 3) was set for its smaller world; here the meeting
+    # point is 7 m from the corner, so the prior's range is scaled to reach it from the corner.
+    prior_range: 8.0
 user:
   impairment: right-weak
   omega_th: -0.1
-  speed: [0.5, 0.7]
+  # A powered chair's indoor pace, a little faster than the planner's cautious 0.5 m/s among people.
+  speed: [0.6, 0.8]
   lookahead: [0.9, 1.1]
   noise: [0.0, 0.05]
   min_speed_fraction: 0.6
