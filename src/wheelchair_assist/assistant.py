@@ -23,7 +23,7 @@ import numpy as np
 from .config import AssistantConfig
 from .control import KanayamaTracker, axes_to_command, joystick_direction, read_axes
 from .danger import danger_distance_from_config, free_goals
-from .geometry import FloatArray, TimedPath
+from .geometry import BoolArray, FloatArray, TimedPath
 from .intention import IntentionEstimate, IntentionEstimator
 from .planning import Planner, PlanRequest, PlanResult, PlanStatus, Scene
 from .sharing import ALPHA_V_MAX, assistance_gains, blend, clip_command
@@ -275,7 +275,7 @@ class Assistant:
             self.rejected["preset_goals"] += bad
         fp = self.config.chair.footprint
 
-        def is_free(goals: FloatArray) -> FloatArray:
+        def is_free(goals: FloatArray) -> BoolArray:
             return free_goals(
                 pose[:2],
                 goals,

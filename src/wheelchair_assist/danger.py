@@ -19,6 +19,7 @@ import numpy as np
 
 from .config import DangerConfig
 from .geometry import (
+    BoolArray,
     FloatArray,
     Footprint,
     integrate_arc,
@@ -190,7 +191,7 @@ def free_goals(
     contours: FloatArray | Sequence[FloatArray] = (),
     margin: float = 0.1,
     sight_margin: float = 0.15,
-) -> FloatArray:
+) -> BoolArray:
     """Which goal positions ``(M, 2)`` the chair could reach from ``origin (2,)``: ``(M,)`` bool.
 
     A goal is free when the footprint there keeps ``margin`` (m) from every obstacle point and wall and

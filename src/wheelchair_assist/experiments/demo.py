@@ -2,7 +2,8 @@
 
 The chair starts 0.75 m (footprint to wall) from a wall, drives straight ahead with the stick held
 forward, drifts toward a person standing beside the line, and the assistance (proposed policy,
-RiskRRT) rises and falls with ``d_A`` and steers around the person's space. It prints ``d_A``, ``alpha_v`` and ``alpha_omega`` over time.
+RiskRRT) rises and falls with ``d_A`` and steers around the person's space. It prints ``d_A``,
+``alpha_v`` and ``alpha_omega`` over time.
 """
 
 from __future__ import annotations
