@@ -196,6 +196,7 @@ class Assistant:
         self._last_t: float | None = None
         self._last_plan_t = -math.inf
         self._prev = (0.0, 0.0)
+        self._ref = (0.0, 0.0)
         self._scene = Scene()
         self._plan_flags: frozenset[Flag] = frozenset()
         self.rejected: Counter[str] = Counter()
@@ -214,6 +215,7 @@ class Assistant:
         self._last_t = None
         self._last_plan_t = -math.inf
         self._prev = (0.0, 0.0)
+        self._ref = (0.0, 0.0)
         self._scene = Scene()
         self._plan_flags = frozenset()
         self.rejected = Counter()
@@ -394,9 +396,11 @@ class Assistant:
             flags.add(Flag.PLAN_EXPIRED)
             path = None
         if path is not None:
-            v_r, omega_r = self.tracker.command(pose, path, t)
-        elif cfg.sharing.policy != "none":
-            flags.add(Flag.NO_PLAN)
+            v_r, omega_r = self._smooth_reference(*self.tracker.command(pose, path, t), dt)
+        else:
+            self._ref = (0.0, 0.0)  # no plan: the assistance asks to brake at once (DESIGN 11)
+            if cfg.sharing.policy != "none":
+                flags.add(Flag.NO_PLAN)
         a_v, a_w = assistance_gains(
             cfg.sharing.policy, d_A, cfg.sharing.d_Amin, cfg.sharing.d_Amax, estimate.confidence
         )
@@ -436,6 +440,19 @@ class Assistant:
         return out
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    def _smooth_reference(self, v_r: float, omega_r: float, dt: float) -> tuple[float, float]:
+        """First-order low-pass (time constant ``tracking.smoothing_s``) on the assistance's command: each
+        new plan and each node of a plan steps the tracker's output, which the chair would feel as jerk."""
+        tau = self.config.tracking.smoothing_s
+        if tau <= 0.0:
+            self._ref = (v_r, omega_r)
+            return v_r, omega_r
+        k = dt / (tau + dt)
+        v = self._ref[0] + k * (v_r - self._ref[0])
+        w = self._ref[1] + k * (omega_r - self._ref[1])
+        self._ref = (v, w)
+        return v, w
 
     def _path_safe(self, path: TimedPath, t: float, scene: Scene) -> bool:
         """Whether the rest of ``path`` after ``t`` is still clear of the newest obstacles and spaces."""

@@ -205,6 +205,7 @@ class TrackingConfig:
 
     ``reference = "progress"`` tracks the path at the chair's progress (the path time whose pose is nearest
     the chair within ``[t - progress_back, t + progress_ahead]`` s); ``"time"`` at the clock time.
+    ``smoothing_s`` is the time constant (s) of a low-pass on the assistance's command (0: none).
     """
 
     k_x: float = 1.0
@@ -213,10 +214,11 @@ class TrackingConfig:
     reference: Literal["progress", "time"] = "progress"
     progress_back: float = 1.0
     progress_ahead: float = 2.0
+    smoothing_s: float = 0.25
 
     def __post_init__(self) -> None:
         _positive(self, "k_x", "k_y")
-        _non_negative(self, "progress_back", "progress_ahead")
+        _non_negative(self, "progress_back", "progress_ahead", "smoothing_s")
         _choice(self, "reference", ("progress", "time"))
         if self.k_theta is not None:
             _positive(self, "k_theta")
