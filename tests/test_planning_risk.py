@@ -51,18 +51,23 @@ def test_social_risk_is_an_obstacle_inside_the_contour() -> None:
     person = Person(0.0, 0.0, 0.0)
     scene = Scene(social=SocialScene((person,)))
     model = RiskModel(scene, Footprint(0.45), CFG, SocialConfig())
-    # Inflated footprint edge (0.45 + 0.05 m) 0.9 m ahead of the person (one sigma_front):
+    # Inflated footprint edge (0.45 m + social_margin) 0.9 m ahead of the person (one sigma_front):
     # f = exp(-1/2) = 0.61 >= tau_s.
-    _, social = model.people_risk(np.array([[1.4, 0.0], [3.0, 0.0]]), np.zeros(2))
+    r = 0.45 + CFG.social_margin
+    _, social = model.people_risk(np.array([[0.9 + r, 0.0], [3.0, 0.0]]), np.zeros(2))
     assert social[0] == pytest.approx(math.exp(-0.5))
-    far_f = math.exp(-(2.5**2) / (2 * 0.81))
+    far_f = math.exp(-((3.0 - r) ** 2) / (2 * 0.81))
     assert social[1] == pytest.approx(CFG.social_weight * far_f)
-    group_people = (Person(0.0, -0.6, math.pi / 2), Person(0.0, 0.6, -math.pi / 2))
-    g = Group.from_members(group_people, [0, 1], 0.6)
-    gm = RiskModel(Scene(social=SocialScene(group_people, (g,))), Footprint(0.45), CFG, SocialConfig())
-    _, s = gm.people_risk(np.array([[-1.1, 0.0]]), np.zeros(1))  # inflated footprint edge on the group's ring
-    # On the ring the group's field is 0.5 (the members' personal spaces add a little here).
-    assert s[0] == pytest.approx(0.5, abs=5e-3)
+    # Four people on a 2 m circle facing its centre: on the ring, between two of them, the group's field
+    # is 0.5 and their personal spaces are lower.
+    ang = np.radians([0.0, 90.0, 180.0, 270.0])
+    ring = tuple(Person(2 * math.cos(a), 2 * math.sin(a), a + math.pi) for a in ang)
+    g = Group.from_members(ring, [0, 1, 2, 3], 0.6)
+    gm = RiskModel(Scene(social=SocialScene(ring, (g,))), Footprint(0.45), CFG, SocialConfig())
+    d = g.radius + r  # the chair's centre, so that its inflated footprint's edge is on the ring
+    probe = np.array([[d * math.cos(math.pi / 4), d * math.sin(math.pi / 4)]])
+    _, s = gm.people_risk(probe, np.zeros(1))
+    assert s[0] == pytest.approx(0.5, abs=1e-9)
 
 
 def test_constant_velocity_prediction() -> None:

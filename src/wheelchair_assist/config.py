@@ -293,7 +293,7 @@ class PlannerConfig:
     prediction_sigma_rate_standing: float = 0.02
     prediction_sigma_max: float = 0.8
     social_weight: float = 0.01
-    social_margin: float = 0.05
+    social_margin: float = 0.15
     v_min: float = -0.1
     v_max: float = 0.5
     grid_resolution: float = 0.05
