@@ -1,0 +1,1 @@
+"""Perception from one 2D laser: scans, legs, people tracks, groups, scan matching and maps."""

@@ -1,0 +1,236 @@
+"""Leg classifiers: a learned tree ensemble evaluated with numpy, and a documented hand-tuned rule.
+
+Both satisfy :class:`LegClassifier`: ``leg_probability(features (C, F)) -> (C,)`` in [0, 1], with the
+columns of :data:`~wheelchair_assist.perception.features.FEATURE_NAMES`.
+
+:class:`TreeEnsemble` holds decision trees as padded arrays (``feature``, ``threshold``, ``left``,
+``right``, ``value`` of shape ``(T, M)``, a leaf has ``feature = -1``) and walks all samples down all
+trees at once, one level per step. Two ways to combine the leaves:
+``"mean"`` (a random forest: the mean of the leaves' leg fractions) and ``"logit"`` (gradient
+boosting: ``sigmoid(bias + scale * sum of leaf values)``). Samples go left when
+``float32(x) <= threshold``, as scikit-learn's trees decide, so an exported model gives the same
+numbers without scikit-learn. The package ships one, trained by
+``python -m wheelchair_assist.perception.train_legs`` (see that module); :func:`default_classifier`
+loads it.
+
+:class:`HandTunedRule` is the fallback when no model is given: a cluster is a leg when it has 3 to 40
+points, is 5 to 35 cm wide, is not a straight line (RMS line residual >= 4 mm, or a circle radius
+under 20 cm), and is not far beyond its neighbours' jump gap; the probability grows with how well
+a circle of leg size (radius 4 to 15 cm) fits. Measured on the real data, it is clearly weaker than
+the learned model (README, "Perception on real data").
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+import numpy as np
+
+from ..geometry import FloatArray, IntArray
+from ..io.trajectories import DataFormatError
+from .features import FEATURE_NAMES
+
+DEFAULT_MODEL = "legs_model.npz"
+
+
+class LegClassifier(Protocol):
+    """Anything that gives a leg probability ``(C,)`` for cluster features ``(C, F)``."""
+
+    def leg_probability(self, features: FloatArray) -> FloatArray: ...
+
+
+@dataclass(frozen=True, eq=False)
+class TreeEnsemble:
+    """Decision trees as arrays, evaluated vectorised (see the module docstring)."""
+
+    feature: IntArray
+    threshold: FloatArray
+    left: IntArray
+    right: IntArray
+    value: FloatArray
+    combine: Literal["mean", "logit"] = "mean"
+    bias: float = 0.0
+    scale: float = 1.0
+    feature_names: tuple[str, ...] = FEATURE_NAMES
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        shape = self.feature.shape
+        if len(shape) != 2 or any(a.shape != shape for a in (self.threshold, self.left, self.right, self.value)):
+            raise ValueError("feature, threshold, left, right and value must all have shape (trees, nodes)")
+        if self.combine not in ("mean", "logit"):
+            raise ValueError(f"combine must be 'mean' or 'logit', got {self.combine!r}")
+        if int(self.feature.max(initial=-1)) >= len(self.feature_names):
+            raise ValueError("a tree splits on a feature the model does not name")
+
+    @property
+    def n_trees(self) -> int:
+        return int(self.feature.shape[0])
+
+    @property
+    def leg_threshold(self) -> float:
+        """The decision threshold stored with the model (0.5 if none)."""
+        return float(self.metadata.get("threshold", 0.5))
+
+    @property
+    def depth(self) -> int:
+        """Upper bound on the number of steps from a root to a leaf (stored, else the node count)."""
+        stored = self.metadata.get("max_depth")
+        return int(stored) if isinstance(stored, int) else int(self.feature.shape[1])
+
+    def raw_score(self, features: FloatArray) -> FloatArray:
+        """``(C, T)`` leaf value reached by each sample in each tree."""
+        x = np.asarray(features, dtype=np.float32).astype(np.float64)
+        if x.ndim != 2 or x.shape[1] != len(self.feature_names):
+            raise ValueError(f"features must have shape (C, {len(self.feature_names)}), got {x.shape}")
+        c, t = x.shape[0], self.n_trees
+        node = np.zeros((c, t), dtype=np.int64)
+        trees = np.broadcast_to(np.arange(t), (c, t))
+        rows = np.broadcast_to(np.arange(c)[:, None], (c, t))
+        for _ in range(self.depth + 1):
+            f = self.feature[trees, node]
+            inner = f >= 0
+            if not inner.any():
+                break
+            go_left = x[rows, np.maximum(f, 0)] <= self.threshold[trees, node]
+            nxt = np.where(go_left, self.left[trees, node], self.right[trees, node])
+            node = np.where(inner, nxt, node)
+        return np.asarray(self.value[trees, node])
+
+    def leg_probability(self, features: FloatArray) -> FloatArray:
+        """``(C,)`` probability that each cluster is a leg."""
+        if np.asarray(features).shape[0] == 0:
+            return np.zeros(0)
+        leaves = self.raw_score(features)
+        if self.combine == "mean":
+            return np.asarray(np.clip(leaves.mean(axis=1), 0.0, 1.0))
+        z = self.bias + self.scale * leaves.sum(axis=1)
+        return np.asarray(1.0 / (1.0 + np.exp(-z)))
+
+    def save(self, path: str | Path) -> Path:
+        """Write the model as a compressed ``.npz`` (arrays, plus JSON metadata)."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "combine": self.combine,
+            "bias": self.bias,
+            "scale": self.scale,
+            "feature_names": list(self.feature_names),
+            **self.metadata,
+        }
+        np.savez_compressed(
+            p,
+            feature=self.feature.astype(np.int16),
+            threshold=self.threshold.astype(np.float64),
+            left=self.left.astype(np.int32),
+            right=self.right.astype(np.int32),
+            value=self.value.astype(np.float32),
+            meta=np.array(json.dumps(meta)),
+        )
+        return p
+
+    @classmethod
+    def load(cls, path: str | Path) -> TreeEnsemble:
+        """Read a model written by :meth:`save`; errors name the file."""
+        p = Path(path)
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in ("feature", "threshold", "left", "right", "value", "meta")}
+        except FileNotFoundError:
+            raise DataFormatError(f"{p}: no such model file") from None
+        except (OSError, ValueError, KeyError) as exc:
+            raise DataFormatError(f"{p}: not a leg model (.npz with trees): {exc}") from None
+        try:
+            meta = json.loads(str(arrays["meta"]))
+            names = tuple(meta.pop("feature_names"))
+            combine = meta.pop("combine")
+            bias, scale = float(meta.pop("bias")), float(meta.pop("scale"))
+        except (ValueError, KeyError, TypeError) as exc:
+            raise DataFormatError(f"{p}: bad model metadata: {exc}") from None
+        if names != FEATURE_NAMES:
+            raise DataFormatError(f"{p}: the model's features {names} are not this version's {FEATURE_NAMES}")
+        try:
+            return cls(
+                feature=arrays["feature"].astype(np.int64),
+                threshold=arrays["threshold"].astype(np.float64),
+                left=arrays["left"].astype(np.int64),
+                right=arrays["right"].astype(np.int64),
+                value=arrays["value"].astype(np.float64),
+                combine=combine,
+                bias=bias,
+                scale=scale,
+                feature_names=names,
+                metadata=meta,
+            )
+        except ValueError as exc:
+            raise DataFormatError(f"{p}: {exc}") from None
+
+
+def default_model_path() -> Path:
+    """Path of the model shipped in the package."""
+    return Path(str(resources.files("wheelchair_assist.perception") / "data" / DEFAULT_MODEL))
+
+
+def default_classifier() -> TreeEnsemble:
+    """The shipped leg model (trained on the leg_tracker bags, see ``train_legs``)."""
+    return TreeEnsemble.load(default_model_path())
+
+
+def _col(name: str) -> int:
+    return FEATURE_NAMES.index(name)
+
+
+@dataclass(frozen=True)
+class HandTunedRule:
+    """The fallback leg rule (no learning); every threshold is in metres except the point counts.
+
+    A leg: ``min_points <= n <= max_points``, ``min_width <= width <= max_width``, not a straight
+    segment (``linearity >= min_linearity`` or ``radius <= max_line_radius``), and not standing alone
+    far in front of a large jump on both sides wider than ``max_width`` (a pole in the open is
+    allowed; a bump on a wall has small jumps). Its probability is ``0.5 + 0.5 * fit`` with ``fit``
+    in [0, 1] falling with the circle residual (``circularity / width``) and with the distance of
+    the circle's radius from the leg range ``[min_radius, max_radius]``; clusters failing the
+    test get ``0.25 * fit``, below any sensible threshold.
+    """
+
+    min_points: int = 3
+    max_points: int = 40
+    min_width: float = 0.05
+    max_width: float = 0.35
+    min_linearity: float = 0.004
+    max_line_radius: float = 0.2
+    min_radius: float = 0.04
+    max_radius: float = 0.15
+    min_jump: float = 0.1
+    leg_threshold: float = 0.5
+
+    def leg_probability(self, features: FloatArray) -> FloatArray:
+        f = np.asarray(features, dtype=float)
+        if f.shape[0] == 0:
+            return np.zeros(0)
+        n, width = f[:, _col("n_points")], f[:, _col("width")]
+        lin, circ, rad = f[:, _col("linearity")], f[:, _col("circularity")], f[:, _col("radius")]
+        jl, jr = f[:, _col("jump_left")], f[:, _col("jump_right")]
+        ok = (n >= self.min_points) & (n <= self.max_points)
+        ok &= (width >= self.min_width) & (width <= self.max_width)
+        ok &= (lin >= self.min_linearity) | (rad <= self.max_line_radius)
+        ok &= np.maximum(jl, jr) >= self.min_jump  # a leg stands out from what is behind it
+        rel = circ / np.maximum(width, 1e-3)
+        below = np.maximum(self.min_radius - rad, 0.0) / self.min_radius
+        above = np.maximum(rad - self.max_radius, 0.0) / self.max_radius
+        fit = np.clip(1.0 - 4.0 * rel, 0.0, 1.0) * np.clip(1.0 - below - above, 0.0, 1.0)
+        return np.asarray(np.where(ok, 0.5 + 0.5 * fit, 0.25 * fit), dtype=float)
+
+
+__all__ = [
+    "DEFAULT_MODEL",
+    "HandTunedRule",
+    "LegClassifier",
+    "TreeEnsemble",
+    "default_classifier",
+    "default_model_path",
+]

@@ -1,0 +1,224 @@
+"""The perception parameters as frozen dataclasses, checked in ``__post_init__`` (SI units).
+
+:class:`PerceptionConfig` gathers them; load a YAML file into it with
+``wheelchair_assist.config.load_config(path, PerceptionConfig)`` (unknown keys get a "did you mean").
+The defaults fit the recorded data of ``../shared/data`` and are discussed in ``docs/decisions.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..config import ConfigError
+
+
+def _num(obj: object, name: str) -> float:
+    v = getattr(obj, name)
+    if isinstance(v, bool) or not isinstance(v, int | float) or math.isnan(v):
+        raise ConfigError(f"{name} must be a number, got {v!r}", name)
+    return float(v)
+
+
+def _pos(obj: object, *names: str, allow_inf: bool = False) -> None:
+    for n in names:
+        v = _num(obj, n)
+        if not v > 0.0 or (math.isinf(v) and not allow_inf):
+            raise ConfigError(f"{n} must be > 0{'' if allow_inf else ' and finite'}, got {getattr(obj, n)!r}", n)
+
+
+def _nonneg(obj: object, *names: str) -> None:
+    for n in names:
+        v = _num(obj, n)
+        if not (v >= 0.0 and math.isfinite(v)):
+            raise ConfigError(f"{n} must be >= 0 and finite, got {getattr(obj, n)!r}", n)
+
+
+def _unit(obj: object, *names: str) -> None:
+    for n in names:
+        v = _num(obj, n)
+        if not 0.0 <= v <= 1.0:
+            raise ConfigError(f"{n} must be in [0, 1], got {v!r}", n)
+
+
+def _count(obj: object, *names: str, low: int = 1) -> None:
+    for n in names:
+        v = getattr(obj, n)
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise ConfigError(f"{n} must be a whole number >= {low}, got {v!r}", n)
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    """Splitting a scan into clusters: a new cluster starts where two consecutive valid points are
+    more than ``split_distance`` (m) apart; clusters with fewer than ``min_points`` points are dropped."""
+
+    split_distance: float = 0.13
+    min_points: int = 3
+    max_distance: float = 10.0
+
+    def __post_init__(self) -> None:
+        _pos(self, "split_distance", "max_distance")
+        _count(self, "min_points", low=3)
+
+
+@dataclass(frozen=True)
+class LegDetectorConfig:
+    """Classifying clusters as legs and pairing legs into people.
+
+    ``leg_threshold``: minimum leg probability of a cluster; ``None`` takes the classifier's own
+    (the trained model stores the one chosen by cross-validation; 0.5 for the hand-tuned rule).
+    ``pair_distance`` (m): two legs closer than this may be one person. A lone leg is a person only
+    when its probability reaches ``single_leg_threshold`` (the other leg is hidden); a value below
+    the leg threshold acts as the leg threshold.
+    """
+
+    segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
+    leg_threshold: float | None = None
+    pair_distance: float = 0.55
+    single_leg_threshold: float = 0.8
+
+    def __post_init__(self) -> None:
+        if self.leg_threshold is not None:
+            _unit(self, "leg_threshold")
+        _unit(self, "single_leg_threshold")
+        _pos(self, "pair_distance")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """The people tracker: constant-velocity Kalman filter and global nearest-neighbour assignment.
+
+    ``accel_noise`` (m/s^2): white-acceleration process noise; ``meas_noise`` (m): detection noise
+    (standard deviation); ``gate`` (m): largest distance from a track's predicted position to a
+    detection it may take; ``confirm_hits`` updates confirm a track; a tentative track dies after
+    ``tentative_timeout`` s without update and a confirmed one after ``confirmed_timeout`` s.
+    ``birth_confidence``: the least confidence of a detection that starts a track. The heading is
+    known once the speed reaches ``heading_speed`` (m/s), and is kept ``heading_hold`` s after the
+    person stops (then it is unknown again). ``max_speed`` (m/s) caps the estimated velocity.
+    """
+
+    accel_noise: float = 2.0
+    meas_noise: float = 0.08
+    init_speed_sigma: float = 1.0
+    gate: float = 0.6
+    confirm_hits: int = 3
+    tentative_timeout: float = 0.4
+    confirmed_timeout: float = 1.5
+    birth_confidence: float = 0.5
+    heading_speed: float = 0.3
+    heading_hold: float = 3.0
+    max_speed: float = 3.0
+
+    def __post_init__(self) -> None:
+        _pos(self, "accel_noise", "meas_noise", "init_speed_sigma", "gate", "tentative_timeout", "max_speed")
+        _pos(self, "confirmed_timeout", "heading_hold", allow_inf=True)
+        _nonneg(self, "heading_speed")
+        _unit(self, "birth_confidence")
+        _count(self, "confirm_hits")
+
+
+@dataclass(frozen=True)
+class GroupConfig:
+    """Groups from tracked people (F-formation style), see :mod:`wheelchair_assist.perception.groups`.
+
+    Two moving people (speed >= ``walking_speed`` m/s) walk together when closer than
+    ``walking_distance`` m, with speeds differing by less than ``speed_ratio`` (relative) and headings
+    by less than ``heading_tolerance`` rad. Two standing people with known headings form an
+    F-formation when closer than ``standing_distance`` m and their transactional points (``stride`` m
+    ahead of each) are closer than ``ospace_distance`` m; with an unknown heading, proximity within
+    ``unknown_heading_distance`` m is enough. ``memory`` (s) smooths pairs over time: a pair is
+    reported while its affinity, an exponential average with this time constant, stays >= 0.5.
+    """
+
+    walking_speed: float = 0.3
+    walking_distance: float = 2.0
+    speed_ratio: float = 0.3
+    heading_tolerance: float = 0.5
+    standing_distance: float = 2.0
+    stride: float = 0.6
+    ospace_distance: float = 0.8
+    unknown_heading_distance: float = 1.0
+    memory: float = 0.0
+
+    def __post_init__(self) -> None:
+        _pos(self, "walking_speed", "walking_distance", "speed_ratio", "heading_tolerance", "standing_distance")
+        _pos(self, "stride", "ospace_distance", "unknown_heading_distance")
+        _nonneg(self, "memory")
+
+
+@dataclass(frozen=True)
+class IcpConfig:
+    """Point-to-line ICP (Censi 2008 style), see :mod:`wheelchair_assist.perception.icp`.
+
+    ``max_correspondence`` (m): correspondences farther than this are never used; the working
+    threshold shrinks from it to ``min_correspondence`` as the match converges. ``trim`` keeps that
+    fraction of the best correspondences each iteration. ``line_max_gap`` (m): two consecutive
+    reference points farther apart do not form a line. Convergence: a step smaller than
+    ``eps_translation`` (m) and ``eps_rotation`` (rad), or ``max_iterations``. The match is flagged
+    as failed when fewer than ``min_inlier_ratio`` of the points end as inliers or the inliers' RMS
+    residual exceeds ``max_rms`` (m).
+    """
+
+    max_correspondence: float = 1.0
+    min_correspondence: float = 0.1
+    trim: float = 0.9
+    line_max_gap: float = 0.5
+    max_iterations: int = 40
+    eps_translation: float = 1e-4
+    eps_rotation: float = 1e-5
+    min_inlier_ratio: float = 0.3
+    max_rms: float = 0.1
+    subsample: int = 1
+
+    def __post_init__(self) -> None:
+        _pos(self, "max_correspondence", "min_correspondence", "line_max_gap", "eps_translation", "eps_rotation")
+        _pos(self, "max_rms")
+        _unit(self, "trim", "min_inlier_ratio")
+        if self.trim <= 0.0:
+            raise ConfigError(f"trim must be in (0, 1], got {self.trim!r}", "trim")
+        _count(self, "max_iterations", "subsample")
+        if self.min_correspondence > self.max_correspondence:
+            raise ConfigError(
+                f"min_correspondence ({self.min_correspondence}) must not exceed max_correspondence "
+                f"({self.max_correspondence})",
+                "min_correspondence",
+            )
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    """Occupancy grid: cell ``resolution`` (m), log-odds added per hit / pass, clamped to ``clamp``;
+    a cell is occupied at probability >= ``occupied_threshold``."""
+
+    resolution: float = 0.05
+    log_odds_hit: float = 0.9
+    log_odds_miss: float = 0.4
+    clamp: float = 5.0
+    occupied_threshold: float = 0.65
+
+    def __post_init__(self) -> None:
+        _pos(self, "resolution", "log_odds_hit", "log_odds_miss", "clamp")
+        _unit(self, "occupied_threshold")
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """Everything perception needs."""
+
+    legs: LegDetectorConfig = field(default_factory=LegDetectorConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    groups: GroupConfig = field(default_factory=GroupConfig)
+    icp: IcpConfig = field(default_factory=IcpConfig)
+    grid: GridConfig = field(default_factory=GridConfig)
+
+
+__all__ = [
+    "GridConfig",
+    "GroupConfig",
+    "IcpConfig",
+    "LegDetectorConfig",
+    "PerceptionConfig",
+    "SegmentationConfig",
+    "TrackerConfig",
+]
