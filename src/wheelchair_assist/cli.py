@@ -8,6 +8,7 @@ file and the key, and exit status 2.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -67,6 +68,116 @@ def _cmd_check_config(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- eval: perception on recorded data (issue 5) ------------------------------------------------
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .experiments import evaluation as ev
+    from .io.trajectories import DataFormatError
+    from .perception.config import PerceptionConfig
+
+    cfg = load_config(args.config, PerceptionConfig) if args.config is not None else PerceptionConfig()
+    try:
+        if args.what == "legs":
+            report = ev.eval_legs(
+                args.bags,
+                classifier=args.classifier,
+                label_topic=args.label_topic,
+                scan_topics=args.scan_topic,
+                split=args.split,
+                radius=args.radius,
+                cfg=cfg.legs,
+            )
+            text = ev.render_legs(report)
+        elif args.what == "tracking":
+            report = ev.eval_tracking(
+                args.bag,
+                scan_topic=args.scan_topic,
+                gt_topic=args.gt_topic,
+                odom_topic=args.odom_topic,
+                odom_child_frame=args.odom_child_frame,
+                gt_frame=args.gt_frame,
+                sensor_pose=args.sensor_pose,
+                radius=args.radius,
+                classifier=args.classifier,
+                detector_cfg=cfg.legs,
+                tracker_cfg=cfg.tracker,
+            )
+            text = ev.render_tracking(report)
+        elif args.what == "scanmatch":
+            x, y, th = args.noise
+            report = ev.eval_scanmatch(
+                args.log,
+                peers=args.peers,
+                seed=args.seed,
+                noise=(x, y, math.radians(th)),
+                fov_deg=args.fov_deg,
+                no_return_range=args.no_return_range,
+                cfg=cfg.icp,
+            )
+            text = ev.render_scanmatch(report)
+        else:
+            report = ev.eval_groups(args.traj, args.groups, frame_period=args.frame_period, cfg=cfg.groups)
+            text = ev.render_groups(report)
+    except DataFormatError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        hint = "the bench extra has the peers: pip install 'wheelchair-assist[bench]'"
+        print(f"wheelchair-assist: error: {exc} ({hint})", file=sys.stderr)
+        return 2
+    print(text)
+    ev.write_json(report, args.json)
+    if args.json is not None:
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("eval", help="perception on recorded data: legs, tracking, scanmatch, groups")
+    what = p.add_subparsers(dest="what", metavar="WHAT", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--json", type=Path, default=None, metavar="OUT", help="write the numbers as JSON")
+    common.add_argument("--config", type=Path, default=None, metavar="YAML", help="perception parameters")
+    classifier = argparse.ArgumentParser(add_help=False)
+    classifier.add_argument("--classifier", default="model", metavar="model|rule|NPZ", help="leg classifier")
+
+    q = what.add_parser("legs", parents=[common, classifier], help="leg detection on labelled and people-free bags")
+    q.add_argument("bags", nargs="+", type=Path, metavar="BAG")
+    q.add_argument("--label-topic", default="/leg_cluster_positions")
+    q.add_argument("--scan-topic", action="append", default=None, help="scan topic (repeatable; default: all)")
+    q.add_argument("--split", default="auto", choices=["auto", "held-out", "all"])
+    q.add_argument("--radius", type=float, default=0.15, help="a leg within this of a label is found (m)")
+
+    q = what.add_parser("tracking", parents=[common, classifier], help="people tracks against a ground truth")
+    q.add_argument("bag", type=Path, metavar="BAG")
+    q.add_argument("--scan-topic", default="/scan_base2")
+    q.add_argument("--gt-topic", default="/ground_truth_people_tracks")
+    q.add_argument("--odom-topic", default=None, help="odometry (nav_msgs/Odometry, PoseStamped or tf)")
+    q.add_argument("--odom-child-frame", default=None, help="with a tf topic: the robot frame to follow")
+    q.add_argument("--gt-frame", default="sensor", choices=["sensor", "fixed"])
+    q.add_argument("--sensor-pose", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "THETA"))
+    q.add_argument("--radius", type=float, default=0.35, help="a track within this of the truth finds it (m)")
+
+    q = what.add_parser("scanmatch", parents=[common], help="scan matching of consecutive scans, with peers")
+    q.add_argument("log", type=Path, metavar="LOG")
+    q.add_argument("--peers", action="store_true", help="also run kiss-icp and small-gicp (bench extra)")
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--noise", type=float, nargs=3, default=(0.1, 0.1, 5.0), metavar=("X_M", "Y_M", "THETA_DEG"))
+    q.add_argument("--fov-deg", type=float, default=180.0, help="CARMEN FLASER field of view")
+    q.add_argument("--no-return-range", type=float, default=50.0, help="CARMEN reading meaning no echo (m)")
+
+    q = what.add_parser("groups", parents=[common], help="group detection against a group file")
+    q.add_argument("traj", type=Path, metavar="TRAJ")
+    q.add_argument("groups", type=Path, metavar="GROUPS")
+    q.add_argument("--frame-period", type=float, default=0.04, help="seconds per frame number")
+    p.set_defaults(handler=_cmd_eval)
+
+
+# --- end eval ------------------------------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import bench
 
@@ -93,6 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", type=Path)
     p.add_argument("--show", action="store_true", help="print the full configuration with defaults")
     p.set_defaults(handler=_cmd_check_config)
+
+    _add_eval_parser(sub)
     return parser
 
 

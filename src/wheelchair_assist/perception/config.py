@@ -93,7 +93,8 @@ class TrackerConfig:
     (standard deviation); ``gate`` (m): largest distance from a track's predicted position to a
     detection it may take; ``confirm_hits`` updates confirm a track; a tentative track dies after
     ``tentative_timeout`` s without update and a confirmed one after ``confirmed_timeout`` s.
-    ``birth_confidence``: the least confidence of a detection that starts a track. The heading is
+    ``birth_confidence``: the least confidence of a detection that starts a track. Two tracks closer
+    than ``merge_distance`` (m) are one person: the one with fewer updates is dropped. The heading is
     known once the speed reaches ``heading_speed`` (m/s), and is kept ``heading_hold`` s after the
     person stops (then it is unknown again). ``max_speed`` (m/s) caps the estimated velocity.
     """
@@ -104,8 +105,9 @@ class TrackerConfig:
     gate: float = 0.6
     confirm_hits: int = 3
     tentative_timeout: float = 0.4
-    confirmed_timeout: float = 1.5
+    confirmed_timeout: float = 3.0
     birth_confidence: float = 0.5
+    merge_distance: float = 0.3
     heading_speed: float = 0.3
     heading_hold: float = 3.0
     max_speed: float = 3.0
@@ -113,7 +115,7 @@ class TrackerConfig:
     def __post_init__(self) -> None:
         _pos(self, "accel_noise", "meas_noise", "init_speed_sigma", "gate", "tentative_timeout", "max_speed")
         _pos(self, "confirmed_timeout", "heading_hold", allow_inf=True)
-        _nonneg(self, "heading_speed")
+        _nonneg(self, "heading_speed", "merge_distance")
         _unit(self, "birth_confidence")
         _count(self, "confirm_hits")
 
@@ -154,26 +156,37 @@ class IcpConfig:
     ``max_correspondence`` (m): correspondences farther than this are never used; the working
     threshold shrinks from it to ``min_correspondence`` as the match converges. ``trim`` keeps that
     fraction of the best correspondences each iteration. ``line_max_gap`` (m): two consecutive
-    reference points farther apart do not form a line. Convergence: a step smaller than
+    reference points farther apart do not form a line. Before iterating, the guess's heading is
+    moved by the offset of ``heading_search_deg`` that puts the most points within ``search_radius``
+    (m) of a reference point (a cheap widening of the basin of convergence). Convergence: a step smaller than
     ``eps_translation`` (m) and ``eps_rotation`` (rad), or ``max_iterations``. The match is flagged
     as failed when fewer than ``min_inlier_ratio`` of the points end as inliers or the inliers' RMS
     residual exceeds ``max_rms`` (m).
     """
 
     max_correspondence: float = 1.0
-    min_correspondence: float = 0.1
-    trim: float = 0.9
+    min_correspondence: float = 0.2
+    trim: float = 1.0
     line_max_gap: float = 0.5
     max_iterations: int = 40
-    eps_translation: float = 1e-4
-    eps_rotation: float = 1e-5
+    eps_translation: float = 2e-3
+    eps_rotation: float = 2e-4
     min_inlier_ratio: float = 0.3
     max_rms: float = 0.1
     subsample: int = 1
+    heading_search_deg: tuple[float, ...] = (-6.0, -3.0, 0.0, 3.0, 6.0)
+    search_radius: float = 0.15
 
     def __post_init__(self) -> None:
         _pos(self, "max_correspondence", "min_correspondence", "line_max_gap", "eps_translation", "eps_rotation")
-        _pos(self, "max_rms")
+        _pos(self, "max_rms", "search_radius")
+        if not self.heading_search_deg or not all(
+            isinstance(a, int | float) and math.isfinite(a) and abs(a) <= 180.0 for a in self.heading_search_deg
+        ):
+            raise ConfigError(
+                f"heading_search_deg must list one or more angles in [-180, 180], got {self.heading_search_deg!r}",
+                "heading_search_deg",
+            )
         _unit(self, "trim", "min_inlier_ratio")
         if self.trim <= 0.0:
             raise ConfigError(f"trim must be in (0, 1], got {self.trim!r}", "trim")

@@ -38,6 +38,18 @@ class Detections:
     people_conf: FloatArray
     people_legs: IntArray
 
+    def candidates(self) -> tuple[FloatArray, FloatArray, np.ndarray]:
+        """What a tracker takes: the people, then the legs in no person (too weak to be a person
+        alone); positions ``(K, 2)``, confidences ``(K,)`` and whether each may start a track ``(K,)``."""
+        in_person = np.zeros(self.n_legs, dtype=bool)
+        idx = self.people_legs.ravel()
+        in_person[idx[idx >= 0]] = True
+        weak = np.flatnonzero(~in_person)
+        xy = np.concatenate([self.people_xy, self.leg_xy[weak]])
+        conf = np.concatenate([self.people_conf, self.leg_prob[weak]])
+        start = np.concatenate([np.ones(self.n_people, dtype=bool), np.zeros(weak.size, dtype=bool)])
+        return xy, conf, start
+
     @property
     def n_legs(self) -> int:
         return int(self.leg_xy.shape[0])

@@ -5,13 +5,17 @@ frame for a still sensor, the odometry frame for a moving one). Each :meth:`Peop
 
 1. predicts every track to the new time (white-acceleration noise ``accel_noise``);
 2. assigns detections to tracks by ``scipy.optimize.linear_sum_assignment`` on the distance from
-   the predicted position, gated at ``gate`` m: confirmed tracks first, then tentative tracks with
-   the detections left, so that a new track cannot steal an established person's detection;
+   the predicted position, gated at ``gate`` m, widened to 3 standard deviations of the predicted
+   position (at most ``2 gate``) for a track unseen for a while: confirmed tracks first, then
+   tentative tracks with the detections left, so that a new track cannot steal an established
+   person's detection;
 3. updates the assigned tracks (measurement noise ``meas_noise``);
-4. starts a tentative track at each unassigned detection of confidence >= ``birth_confidence`` that
-   is farther than ``gate`` from every track (a person's lone leg does not start a second track);
-5. confirms a track at ``confirm_hits`` updates and deletes tentative tracks unseen for
-   ``tentative_timeout`` s and confirmed ones unseen for ``confirmed_timeout`` s.
+4. starts a tentative track at each unassigned detection allowed to start one (a person, not a
+   lone weak leg) of confidence >= ``birth_confidence`` that is farther than ``gate`` from every
+   track (a person's other leg does not start a second track);
+5. confirms a track at ``confirm_hits`` updates, deletes tentative tracks unseen for
+   ``tentative_timeout`` s and confirmed ones unseen for ``confirmed_timeout`` s, and merges two
+   tracks closer than ``merge_distance`` (the one with more updates stays).
 
 The heading comes from the motion only: known once the speed reaches ``heading_speed``, kept for
 ``heading_hold`` s after the person stops, unknown otherwise (``nan``, ``heading_known = False``):
@@ -26,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..geometry import FloatArray, IntArray
+from ..geometry import BoolArray, FloatArray, IntArray
 from ..social import Person
 from .config import TrackerConfig
 
@@ -119,16 +123,24 @@ class PeopleTracker:
     def time(self) -> float | None:
         return self._t
 
-    def update(self, t: float, detections: FloatArray, confidence: FloatArray | None = None) -> list[Track]:
-        """Advance to time ``t`` (s) with person detections ``(D, 2)`` (m) and their confidences ``(D,)``;
-        returns every live track (confirmed and tentative)."""
+    def update(
+        self,
+        t: float,
+        detections: FloatArray,
+        confidence: FloatArray | None = None,
+        can_start: BoolArray | None = None,
+    ) -> list[Track]:
+        """Advance to time ``t`` (s) with detections ``(D, 2)`` (m), their confidences ``(D,)`` and
+        whether each may start a track ``(D,)`` (default all; a lone weak leg may update a track
+        but not start one). Returns every live track (confirmed and tentative)."""
         cfg = self.cfg
         z = np.asarray(detections, dtype=float).reshape(-1, 2)
         conf = np.ones(z.shape[0]) if confidence is None else np.asarray(confidence, dtype=float).reshape(-1)
-        if conf.shape[0] != z.shape[0]:
-            raise ValueError(f"got {z.shape[0]} detections but {conf.shape[0]} confidences")
+        start = np.ones(z.shape[0], dtype=bool) if can_start is None else np.asarray(can_start, dtype=bool).reshape(-1)
+        if conf.shape[0] != z.shape[0] or start.shape[0] != z.shape[0]:
+            raise ValueError(f"got {z.shape[0]} detections, {conf.shape[0]} confidences and {start.shape[0]} flags")
         finite = np.isfinite(z).all(axis=1) & np.isfinite(conf)
-        z, conf = z[finite], conf[finite]
+        z, conf, start = z[finite], conf[finite], start[finite]
         if self._t is not None and t < self._t:
             raise ValueError(f"time went backwards: {t} after {self._t}")
         dt = 0.0 if self._t is None else t - self._t
@@ -144,7 +156,11 @@ class PeopleTracker:
             if group.size == 0 or cols.size == 0:
                 continue
             d = np.hypot(*(self._mean[group, None, :2] - z[None, cols, :]).transpose(2, 0, 1))
-            r, c = assign(d, cfg.gate)
+            # the gate widens with the track's position uncertainty (3 sigma), up to twice the base
+            sigma = np.sqrt(0.5 * (self._cov[group, 0, 0] + self._cov[group, 1, 1]))
+            gate = np.clip(3.0 * sigma, cfg.gate, 2.0 * cfg.gate)
+            d = np.where(d <= gate[:, None], d, np.inf)
+            r, c = assign(d, 2.0 * cfg.gate)
             track_of[cols[c]] = group[r]
             free[cols[c]] = False
         upd = track_of >= 0
@@ -154,7 +170,7 @@ class PeopleTracker:
             self._hits[k] += 1
             self._seen[k] = t
         # births: unassigned, confident, and not next to an existing track
-        born = free & (conf >= cfg.birth_confidence)
+        born = free & start & (conf >= cfg.birth_confidence)
         if born.any() and self._mean.shape[0]:
             d = np.hypot(*(self._mean[None, :, :2] - z[:, None, :]).transpose(2, 0, 1)).min(axis=1)
             born &= d > cfg.gate
@@ -184,6 +200,7 @@ class PeopleTracker:
         timeout = np.where(confirmed, cfg.confirmed_timeout, cfg.tentative_timeout)
         alive = (t - self._seen) <= timeout
         self._keep(alive)
+        self._merge()
         # velocity cap and heading from motion
         v = self._mean[:, 2:]
         speed = np.hypot(v[:, 0], v[:, 1])
@@ -195,6 +212,21 @@ class PeopleTracker:
         self._heading[moving] = np.arctan2(v[moving, 1], v[moving, 0])
         self._moved[moving] = t
         return self.tracks()
+
+    def _merge(self) -> None:
+        """Drop, of two tracks closer than ``merge_distance``, the one with fewer updates (the later on a tie)."""
+        n = self._mean.shape[0]
+        if n < 2 or self.cfg.merge_distance <= 0.0:
+            return
+        d = np.hypot(*(self._mean[:, None, :2] - self._mean[None, :, :2]).transpose(2, 0, 1))
+        keep = np.ones(n, dtype=bool)
+        order = np.lexsort((self._id, -self._hits))  # most updates first, then the older id
+        for i in order:
+            if keep[i]:
+                close = (d[i] < self.cfg.merge_distance) & keep
+                close[i] = False
+                keep[close] = False
+        self._keep(keep)
 
     def _keep(self, mask: np.ndarray) -> None:
         self._mean, self._cov, self._id = self._mean[mask], self._cov[mask], self._id[mask]
