@@ -101,6 +101,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 sensor_pose=args.sensor_pose,
                 radius=args.radius,
                 classifier=args.classifier,
+                max_seconds=args.max_seconds,
                 detector_cfg=cfg.legs,
                 tracker_cfg=cfg.tracker,
             )
@@ -159,6 +160,7 @@ def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     q.add_argument("--gt-frame", default="sensor", choices=["sensor", "fixed"])
     q.add_argument("--sensor-pose", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "THETA"))
     q.add_argument("--radius", type=float, default=0.35, help="a track within this of the truth finds it (m)")
+    q.add_argument("--max-seconds", type=float, default=None, help="only the first seconds of the bag")
 
     q = what.add_parser("scanmatch", parents=[common], help="scan matching of consecutive scans, with peers")
     q.add_argument("log", type=Path, metavar="LOG")

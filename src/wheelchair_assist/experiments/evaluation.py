@@ -85,9 +85,14 @@ def _sha256(path: Path) -> str:
     import hashlib
 
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
+    try:
+        with open(path, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+    except FileNotFoundError:
+        raise DataFormatError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise DataFormatError(f"{path}: cannot read: {exc}") from None
     return h.hexdigest()
 
 
@@ -178,6 +183,7 @@ def eval_tracking(
     sensor_pose: Sequence[float] = (0.0, 0.0, 0.0),
     radius: float = 0.35,
     classifier: str = "model",
+    max_seconds: float | None = None,
     detector_cfg: LegDetectorConfig | None = None,
     tracker_cfg: TrackerConfig | None = None,
 ) -> Report:
@@ -186,6 +192,7 @@ def eval_tracking(
     ``gt_frame``: ``"sensor"`` when the ground truth is in the scan's frame (the leg_tracker
     benchmarks), ``"fixed"`` when it is in the odometry frame (needs ``odom_topic``).
     ``sensor_pose`` is the laser's pose on the robot (x, y, theta), used with odometry.
+    ``max_seconds`` limits the run to the first seconds of the recording (for quick checks).
     """
     if gt_frame not in ("sensor", "fixed"):
         raise ValueError(f"gt_frame must be sensor or fixed, got {gt_frame!r}")
@@ -205,7 +212,8 @@ def eval_tracking(
         bag.require_topic(scan_topic)
         bag.require_topic(gt_topic)
         odom = read_odometry(bag, odom_topic, odom_child_frame) if odom_topic else None
-        for topic, t, msg in bag.messages([scan_topic, gt_topic]):
+        stop = None if max_seconds is None else bag.start_time + max_seconds
+        for topic, t, msg in bag.messages([scan_topic, gt_topic], stop=stop):
             if topic == gt_topic:
                 _, ids, xy = positions_from_msg(msg)
                 gts += [(t, i, float(q[0]), float(q[1])) for i, q in zip(ids, xy, strict=True)]

@@ -1,1 +1,59 @@
-"""Perception from one 2D laser: scans, legs, people tracks, groups, scan matching and maps."""
+"""Perception from one 2D laser: scans, legs, people tracks, groups, scan matching and maps.
+
+- :class:`LaserScan`: the valid beams of a scan (invalid ranges dropped and counted);
+- :class:`LegDetector`: clusters, features, a leg classifier (the shipped tree model, or
+  :class:`HandTunedRule`) and legs paired into people;
+- :class:`PeopleTracker`: constant-velocity Kalman tracks with global nearest-neighbour assignment;
+- :func:`detect_groups` / :class:`GroupDetector`: walking groups and F-formations;
+- :func:`match_scans`: point-to-line ICP; :func:`build_grid`: a coarse occupancy grid.
+"""
+
+from .classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier
+from .config import (
+    GridConfig,
+    GroupConfig,
+    IcpConfig,
+    LegDetectorConfig,
+    PerceptionConfig,
+    SegmentationConfig,
+    TrackerConfig,
+)
+from .features import FEATURE_NAMES, Clusters, segment_scan
+from .groups import GroupDetector, detect_groups
+from .icp import MatchResult, Reference, match_scans
+from .legs import Detections, LegDetector, pair_legs
+from .mapping import OccupancyGrid, build_grid, map_reference, match_to_map
+from .scan import LaserScan
+from .tracking import PeopleTracker, Track
+
+__all__ = [
+    "FEATURE_NAMES",
+    "Clusters",
+    "Detections",
+    "GridConfig",
+    "GroupConfig",
+    "GroupDetector",
+    "HandTunedRule",
+    "IcpConfig",
+    "LaserScan",
+    "LegClassifier",
+    "LegDetector",
+    "LegDetectorConfig",
+    "MatchResult",
+    "OccupancyGrid",
+    "PeopleTracker",
+    "PerceptionConfig",
+    "Reference",
+    "SegmentationConfig",
+    "Track",
+    "TrackerConfig",
+    "TreeEnsemble",
+    "build_grid",
+    "default_classifier",
+    "detect_groups",
+    "map_reference",
+    "match_scans",
+    "match_to_map",
+    "pair_legs",
+    "segment_scan",
+]

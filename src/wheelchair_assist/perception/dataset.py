@@ -30,7 +30,7 @@ SPLIT_PERIOD = 3
 @dataclass(frozen=True, eq=False)
 class LabelledScan:
     """A scan, its leg labels ``(K, 2)`` (m, sensor frame; empty for a people-free scan), where it
-    came from and its 0-based order on its topic."""
+    came from, its 0-based order on its topic, and whether it is a synthetic (augmented) copy."""
 
     scan: LaserScan
     labels: FloatArray
@@ -38,6 +38,7 @@ class LabelledScan:
     topic: str
     order: int
     positive: bool
+    augmented: bool = False
 
 
 def held_out(order: int, block: int = SPLIT_BLOCK, period: int = SPLIT_PERIOD) -> bool:

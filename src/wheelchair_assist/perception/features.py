@@ -119,7 +119,9 @@ def cluster_features(points: FloatArray, starts: IntArray, stops: IntArray, rang
     sol = np.linalg.solve(m, rhs[..., None])[..., 0]
     cc = -sol[:, :2] / 2.0
     radius = np.sqrt(np.maximum((cc**2).sum(axis=1) - sol[:, 2], 0.0))
-    radius = np.minimum(radius, RADIUS_CAP)
+    # collinear points have no circle: the fit would return their spread
+    collinear = lam_min <= 1e-10 * np.maximum(tr, 1e-12)
+    radius = np.where(collinear, RADIUS_CAP, np.minimum(radius, RADIUS_CAP))
     resid = np.hypot(*(q - cc[owner]).T) - radius[owner]
     circ = np.sqrt(np.add.reduceat(resid**2, offs) / n)
     # consecutive-point steps within clusters

@@ -31,6 +31,7 @@ import hashlib
 import sys
 import zlib
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,7 @@ from .dataset import SPLIT_BLOCK, SPLIT_PERIOD, LabelledScan, held_out, labelled
 from .features import FEATURE_NAMES, Clusters, segment_scan
 from .legeval import LegScores, score_probabilities, score_scans
 from .legs import LegDetector
+from .scan import LaserScan
 
 Segmented = tuple[LabelledScan, Clusters, int]  # scan, its clusters, its block id
 
@@ -62,8 +64,31 @@ def block_id(source_index: int, topic: str, order: int) -> int:
     return (source_index * 4096 + zlib.crc32(topic.encode()) % 4096) * 100_000 + order // SPLIT_BLOCK
 
 
-def read_sources(pos: Sequence[Path], neg: Sequence[Path], label_topic: str, cfg: LegDetectorConfig) -> list[Segmented]:
-    """Every scan of the bags, segmented, with its block id; checks each bag's role."""
+def degrade(scan: LaserScan, rng: np.random.Generator, max_noise: float) -> LaserScan:
+    """A copy of ``scan`` as a coarser, noisier laser would see it: every ``k``-th range held for ``k``
+    beams (``k`` drawn in 1..3; several lasers repeat ranges so) plus Gaussian range noise of a
+    standard deviation drawn in ``[0, max_noise]`` m."""
+    r = scan.ranges.copy()
+    k = int(rng.integers(1, 4))
+    if k > 1:
+        r = r[(np.arange(r.size) // k) * k]
+    r = r + rng.normal(0.0, rng.uniform(0.0, max_noise), r.size)
+    return LaserScan.from_ranges(r, scan.angles, scan.range_min, scan.range_max, stamp=scan.stamp)
+
+
+def read_sources(
+    pos: Sequence[Path],
+    neg: Sequence[Path],
+    label_topic: str,
+    cfg: LegDetectorConfig,
+    augment: int = 0,
+    max_noise: float = 0.03,
+    rng: np.random.Generator | None = None,
+) -> list[Segmented]:
+    """Every scan of the bags, segmented, with its block id; checks each bag's role. With
+    ``augment`` K, each scan of the training part also gives K degraded copies (:func:`degrade`),
+    which share its block (so they never leak across cross-validation folds) and are never scored."""
+    gen = np.random.default_rng(0) if rng is None else rng
     out: list[Segmented] = []
     for i, path in enumerate([*pos, *neg]):
         want_positive = i < len(pos)
@@ -72,7 +97,13 @@ def read_sources(pos: Sequence[Path], neg: Sequence[Path], label_topic: str, cfg
                 if s.positive != want_positive:
                     kind = "labels" if s.positive else "no labels"
                     raise SystemExit(f"{path}: has {kind} on {label_topic}, against its --pos/--neg role")
-                out.append((s, segment_scan(s.scan, cfg.segmentation), block_id(i, s.topic, s.order)))
+                block = block_id(i, s.topic, s.order)
+                out.append((s, segment_scan(s.scan, cfg.segmentation), block))
+                if held_out(s.order):
+                    continue
+                for _ in range(augment):
+                    copy = replace(s, scan=degrade(s.scan, gen, max_noise), augmented=True)
+                    out.append((copy, segment_scan(copy.scan, cfg.segmentation), block))
     return out
 
 
@@ -108,7 +139,11 @@ def training_rows(
 
 
 def fit(x: FloatArray, y: np.ndarray, args: argparse.Namespace) -> Any:
-    """A scikit-learn classifier fitted with balanced class weights."""
+    """A scikit-learn classifier fitted with balanced class weights; the features of
+    ``args.drop_features`` are held constant, so that no tree splits on them."""
+    x = x.copy()
+    for name in args.drop_features:
+        x[:, FEATURE_NAMES.index(name)] = 0.0
     try:
         from sklearn.ensemble import GradientBoostingClassifier, RandomForestClassifier
     except ImportError:
@@ -181,6 +216,8 @@ def choose_threshold(
         x, y, _ = training_rows(inner, args.match, args.arc_deg)
         clf = fit(x, y, args)
         for s, cl, _ in outer:
+            if s.augmented:
+                continue
             prob = clf.predict_proba(cl.features)[:, 1] if cl.size else np.zeros(0)
             scored.append((s, cl, prob))
     best: tuple[float, float, LegScores] | None = None
@@ -214,17 +251,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--match", type=float, default=0.1, help="cluster-to-label distance of a leg (m)")
     ap.add_argument("--arc-deg", type=float, default=20.0, help="hard negatives beyond this bearing (deg)")
     ap.add_argument("--no-hard-negatives", action="store_true", help="do not use the positive bags' clutter")
+    ap.add_argument("--augment", type=int, default=0, help="degraded copies of each training scan")
+    ap.add_argument("--max-noise", type=float, default=0.03, help="largest range noise of a copy (m)")
+    ap.add_argument("--drop-features", default="", help="comma-separated features the trees may not use")
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--max-false-people", type=float, default=0.15)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     if args.no_hard_negatives:
         args.arc_deg = None
+    args.drop_features = [f for f in args.drop_features.split(",") if f]
+    unknown = [f for f in args.drop_features if f not in FEATURE_NAMES]
+    if unknown:
+        raise SystemExit(f"--drop-features: unknown {unknown}; the features are {', '.join(FEATURE_NAMES)}")
 
     cfg = LegDetectorConfig()
-    sources = read_sources(args.pos, args.neg, args.label_topic, cfg)
+    rng = np.random.default_rng(args.seed)
+    sources = read_sources(args.pos, args.neg, args.label_topic, cfg, args.augment, args.max_noise, rng)
     train = [s for s in sources if not held_out(s[0].order)]
-    test = [s[0] for s in sources if held_out(s[0].order)]
+    test = [s[0] for s in sources if held_out(s[0].order) and not s[0].augmented]
     x, y, _ = training_rows(train, args.match, args.arc_deg)
     print(f"training rows: {int((y == 1).sum())} legs, {int((y == 0).sum())} others; held out: {len(test)} scans")
     thr, cv = choose_threshold(train, args, cfg)

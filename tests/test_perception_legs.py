@@ -1,0 +1,147 @@
+"""Leg classifiers (tree ensemble in numpy, the shipped model, the hand-tuned rule), pairing and the detector."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception_helpers import person, synthetic_scan
+from wheelchair_assist.io import DataFormatError, open_bag
+from wheelchair_assist.perception import (
+    FEATURE_NAMES,
+    HandTunedRule,
+    LegDetector,
+    LegDetectorConfig,
+    TreeEnsemble,
+    default_classifier,
+    pair_legs,
+)
+from wheelchair_assist.perception.dataset import held_out, labelled_scans, match_points
+from wheelchair_assist.perception.legeval import score_scans
+
+NF = len(FEATURE_NAMES)
+
+
+def _stump_model(combine: str = "mean") -> TreeEnsemble:
+    """Two trees: tree 0 splits on width <= 0.2 (leaves 0.9 / 0.1), tree 1 on n_points <= 5 (0.2 / 0.8)."""
+    w, n = FEATURE_NAMES.index("width"), FEATURE_NAMES.index("n_points")
+    feature = np.array([[w, -1, -1], [n, -1, -1]])
+    threshold = np.array([[0.2, 0, 0], [5.0, 0, 0]], dtype=float)
+    left = np.array([[1, 0, 0], [1, 0, 0]])
+    right = np.array([[2, 0, 0], [2, 0, 0]])
+    value = np.array([[0.0, 0.9, 0.1], [0.0, 0.2, 0.8]])
+    return TreeEnsemble(feature, threshold, left, right, value, combine, 0.5, 2.0)  # type: ignore[arg-type]
+
+
+def test_tree_ensemble_golden_values_and_round_trip(tmp_path: Path) -> None:
+    x = np.zeros((3, NF))
+    # float32(0.2) is a little above the float64 threshold 0.2, so it goes right, as in scikit-learn
+    x[:, FEATURE_NAMES.index("width")] = [0.1, 0.2, 0.3]
+    x[:, FEATURE_NAMES.index("n_points")] = [10, 5, 10]  # 5 <= 5 goes left
+    m = _stump_model()
+    assert m.leg_probability(x) == pytest.approx([(0.9 + 0.8) / 2, (0.1 + 0.2) / 2, (0.1 + 0.8) / 2])
+    g = _stump_model("logit")
+    z = 0.5 + 2.0 * np.array([1.7, 0.3, 0.9])
+    assert g.leg_probability(x) == pytest.approx(1 / (1 + np.exp(-z)))
+    path = m.save(tmp_path / "m.npz")
+    back = TreeEnsemble.load(path)
+    assert back.leg_probability(x) == pytest.approx(m.leg_probability(x))
+    assert m.leg_probability(np.zeros((0, NF))).shape == (0,)
+    with pytest.raises(ValueError, match="shape"):
+        m.leg_probability(np.zeros((2, 3)))
+
+
+def test_bad_model_files_name_the_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(DataFormatError, match=r"bad\.npz"):
+        TreeEnsemble.load(bad)
+    with pytest.raises(DataFormatError, match="no such model"):
+        TreeEnsemble.load(tmp_path / "missing.npz")
+
+
+def test_exported_sklearn_models_match_sklearn() -> None:
+    pytest.importorskip("sklearn")
+    import argparse
+
+    from wheelchair_assist.perception.train_legs import export, fit
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(400, NF))
+    y = (x[:, 1] + 0.5 * x[:, 4] - x[:, 9] > 0.3).astype(int)
+    for model in ("gb", "rf"):
+        args = argparse.Namespace(
+            model=model, trees=20, depth=4, learning_rate=0.1, seed=0, drop_features=["occluded_left"]
+        )
+        clf = fit(x, y, args)
+        ens = export(clf, {"threshold": 0.4})
+        probe = rng.normal(size=(300, NF))
+        assert ens.leg_probability(probe) == pytest.approx(clf.predict_proba(probe)[:, 1], abs=1e-9)
+        assert ens.leg_threshold == 0.4
+        assert not (ens.feature == FEATURE_NAMES.index("occluded_left")).any()
+
+
+def test_the_shipped_model_and_its_metadata() -> None:
+    m = default_classifier()
+    assert m.n_trees >= 50 and 0.0 < m.leg_threshold < 1.0
+    meta = m.metadata
+    assert {s["role"] for s in meta["sources"]} == {"pos", "neg"}
+    assert meta["split"] == {"block": 8, "period": 3}
+    assert 0.0 <= meta["held_out"]["f1"] <= 1.0
+
+
+def test_hand_tuned_rule_separates_a_leg_from_a_wall() -> None:
+    scan = synthetic_scan(np.array([[2.0, 0.0]]), np.array([0.06]), np.array([[4.0, -3.0, 4.0, 3.0]]))
+    det = LegDetector(LegDetectorConfig(), HandTunedRule()).detect(scan)
+    assert det.n_legs == 1
+    assert np.hypot(*(det.leg_xy[0] - [1.96, 0.0])) < 0.03
+    assert (det.probability <= 1.0).all() and (det.probability >= 0.0).all()
+
+
+def test_pair_legs_closest_first_and_within_range() -> None:
+    xy = np.array([[0.0, 0.0], [0.3, 0.0], [0.45, 0.0], [5.0, 0.0]])
+    assert pair_legs(xy, 0.55).tolist() == [[1, 2]]  # 1-2 (0.15 m) before 0-1 (0.3 m); 0 is then alone
+    assert pair_legs(xy[:1], 0.55).shape == (0, 2)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(0, 3, size=(30, 2))
+    pairs = pair_legs(pts, 0.5)
+    assert len(set(pairs.ravel().tolist())) == pairs.size  # each leg in at most one pair
+    assert (np.hypot(*(pts[pairs[:, 0]] - pts[pairs[:, 1]]).T) < 0.5).all()
+
+
+def test_detector_finds_two_people_in_a_synthetic_scan() -> None:
+    a, ra = person((2.0, 0.8))
+    b, rb = person((3.0, -1.0), spread=0.25)
+    scan = synthetic_scan(np.vstack([a, b]), np.concatenate([ra, rb]), np.array([[6.0, -5, 6.0, 5]]))
+    det = LegDetector(LegDetectorConfig(leg_threshold=0.5), HandTunedRule()).detect(scan)
+    assert det.n_people == 2
+    truth = np.array([[2.0, 0.8], [3.0, -1.0]])
+    pi, _ti = match_points(det.people_xy, truth, 0.1)
+    assert pi.size == 2  # both people within 10 cm (their legs' visible centroids sit a little closer)
+    xy, conf, start = det.candidates()
+    assert start.sum() == 2 and xy.shape[0] == conf.shape[0] >= 2
+
+
+def test_match_points_one_to_one() -> None:
+    p = np.array([[0.0, 0.0], [0.05, 0.0], [2.0, 0.0]])
+    t = np.array([[0.02, 0.0], [3.0, 0.0]])
+    pi, ti = match_points(p, t, 0.15)
+    assert pi.tolist() == [0] and ti.tolist() == [0]
+    assert held_out(16) and held_out(23) and not held_out(15) and not held_out(24)
+
+
+def test_shipped_model_on_held_out_real_scans(shared_data: Path) -> None:
+    det = LegDetector(LegDetectorConfig(), default_classifier())
+    with open_bag(shared_data / "legs" / "leg_tracker_positive_2_extracted.bag") as bag:
+        scans = [s for s in labelled_scans(bag) if held_out(s.order)]
+    assert len(scans) == 24 and sum(s.labels.shape[0] for s in scans) == 31
+    sc = score_scans(det, scans)
+    # the numbers of the README (held-out part of the labelled bag)
+    assert sc.recall >= 0.6 and sc.precision >= 0.8
+    with open_bag(shared_data / "legs" / "leg_tracker_negative_2.bag") as bag:
+        neg = [s for k, s in zip(range(120), labelled_scans(bag), strict=False) if held_out(s.order)]
+    nsc = score_scans(det, neg)
+    assert nsc.negative_scans == len(neg) > 20
+    assert nsc.false_people_per_scan < 0.3
