@@ -49,7 +49,7 @@ def test_noise_is_averaged_out() -> None:
     pose_b = np.array([0.2, -0.15, -0.05])
     a = synthetic_scan(walls=ROOM, noise=0.01, rng=rng)
     b = synthetic_scan(walls=ROOM, pose=pose_b, noise=0.01, rng=rng)
-    res = match_scans(Reference.from_scan_points(a.points(), 0.5), b.points(), [*pose_b, 0.05, 0.05, 0.05])
+    res = match_scans(Reference.from_scan_points(a.points(), 0.5), b.points(), pose_b + np.array([0.05, 0.05, 0.05]))
     et, er = _err(pose_b, res.pose)
     assert et < 0.01 and er < 0.2
     assert 0.005 < res.rms < 0.02  # about the range noise
