@@ -118,3 +118,24 @@ def test_bad_inputs() -> None:
         TrackerConfig(gate=0.0)
     with pytest.raises(ConfigError, match="did you mean"):
         from_mapping(TrackerConfig, {"gatee": 1.0})
+
+
+def test_people_perception_gives_the_scene_in_the_world() -> None:
+    from perception_helpers import person, synthetic_scan
+    from wheelchair_assist.perception import HandTunedRule, PeoplePerception
+
+    chair = np.array([1.0, 2.0, np.pi / 2])  # facing +y in the world
+    a, ra = person((2.0, 0.4))  # in the chair frame
+    b, rb = person((2.0, -0.4))
+    pipe = PeoplePerception(classifier=HandTunedRule())
+    for k in range(6):
+        scan = synthetic_scan(np.vstack([a, b]), np.concatenate([ra, rb]))
+        scene = pipe.update(scan, chair, t=0.1 * k)
+    assert len(scene.people) == 2
+    world = sorted((round(p.x, 1), round(p.y, 1)) for p in scene.people)
+    # chair frame (2, +-0.4) -> world (1 -+ 0.4, 4); the legs' visible centroids sit ~4 cm nearer
+    assert world == [(0.6, 3.9), (1.4, 3.9)] or world == [(0.6, 4.0), (1.4, 4.0)]
+    assert all(not p.heading_known for p in scene.people)
+    (g,) = scene.groups  # two people standing 0.8 m apart, headings unknown: a group
+    assert g.center[1] == pytest.approx(3.96, abs=0.05)
+    assert pipe.last is not None and pipe.last.n_people == 2

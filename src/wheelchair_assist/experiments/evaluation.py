@@ -340,7 +340,9 @@ def _kiss_icp() -> Matcher:
     from kiss_icp.registration import Registration
 
     reg = Registration(max_num_iterations=500, convergence_criterion=1e-4, max_num_threads=1)
-    sigma = 0.5  # KISS-ICP's adaptive threshold for this guess noise: 3 sigma correspondences, sigma / 3 kernel
+    # KISS-ICP's rule: correspondences within 3 sigma, robust kernel sigma / 3; sigma = 0.2 m and
+    # 0.25 m voxels were the best of the 12 settings tried on the ACES log (docs/decisions.md)
+    sigma = 0.2
 
     def run(ref: FloatArray, cur: FloatArray, guess: FloatArray) -> FloatArray:
         vmap = VoxelHashMap(voxel_size=0.25, max_distance=100.0, max_points_per_voxel=20)
@@ -361,7 +363,7 @@ def _small_gicp() -> Matcher:
             _to_matrix(guess),
             registration_type="GICP",
             downsampling_resolution=0.05,
-            max_correspondence_distance=1.0,
+            max_correspondence_distance=0.5,  # the best of the 27 settings tried (docs/decisions.md)
             num_threads=1,
         )
         return _from_matrix(np.asarray(res.T_target_source))

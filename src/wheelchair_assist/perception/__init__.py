@@ -5,7 +5,8 @@
   :class:`HandTunedRule`) and legs paired into people;
 - :class:`PeopleTracker`: constant-velocity Kalman tracks with global nearest-neighbour assignment;
 - :func:`detect_groups` / :class:`GroupDetector`: walking groups and F-formations;
-- :func:`match_scans`: point-to-line ICP; :func:`build_grid`: a coarse occupancy grid.
+- :func:`match_scans`: point-to-line ICP; :func:`build_grid`: a coarse occupancy grid;
+- :class:`PeoplePerception`: all of it per scan, giving the social model's scene.
 """
 
 from .classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier
@@ -23,6 +24,7 @@ from .groups import GroupDetector, detect_groups
 from .icp import MatchResult, Reference, match_scans
 from .legs import Detections, LegDetector, pair_legs
 from .mapping import OccupancyGrid, build_grid, map_reference, match_to_map
+from .pipeline import PeoplePerception
 from .scan import LaserScan
 from .tracking import PeopleTracker, Track
 
@@ -41,6 +43,7 @@ __all__ = [
     "LegDetectorConfig",
     "MatchResult",
     "OccupancyGrid",
+    "PeoplePerception",
     "PeopleTracker",
     "PerceptionConfig",
     "Reference",
