@@ -150,8 +150,9 @@ def eval_legs(
 def render_legs(r: Report) -> str:
     def row(name: str, s: Report) -> list[str]:
         n = str(s["positive_scans"] + s["negative_scans"])
-        nums = [f"{s[k]:.3f}" for k in ("precision", "recall", "f1", "false_people_per_scan")]
-        return [name, n, *nums]
+        pos = [f"{s[k]:.3f}" if s["positive_scans"] else "-" for k in ("precision", "recall", "f1")]
+        neg = f"{s['false_people_per_scan']:.3f}" if s["negative_scans"] else "-"
+        return [name, n, *pos, neg]
 
     rows = [row(Path(b["bag"]).name, b) for b in r["bags"]] + [row("all", r)]
     head = f"legs ({r['classifier']}, threshold {r['leg_threshold']:.2f}, found within {r['radius_m']} m)"

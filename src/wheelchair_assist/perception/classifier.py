@@ -15,9 +15,10 @@ loads it.
 
 :class:`HandTunedRule` is the fallback when no model is given: a cluster is a leg when it has 3 to 40
 points, is 5 to 35 cm wide, is not a straight line (RMS line residual >= 4 mm, or a circle radius
-under 20 cm), and is not far beyond its neighbours' jump gap; the probability grows with how well
-a circle of leg size (radius 4 to 15 cm) fits. Measured on the real data, it is clearly weaker than
-the learned model (README, "Perception on real data").
+under 20 cm) and stands out from a neighbour by a jump of 10 cm or more; its probability grows with
+how well a circle of leg size (radius 4 to 15 cm) fits. On the real data (README, "Perception on
+real data") it finds nearly every leg but also much clutter indoors, where the learned model is far
+more precise; outdoors, with another laser, it finds the legs the learned model misses.
 """
 
 from __future__ import annotations
@@ -189,12 +190,12 @@ class HandTunedRule:
     """The fallback leg rule (no learning); every threshold is in metres except the point counts.
 
     A leg: ``min_points <= n <= max_points``, ``min_width <= width <= max_width``, not a straight
-    segment (``linearity >= min_linearity`` or ``radius <= max_line_radius``), and not standing alone
-    far in front of a large jump on both sides wider than ``max_width`` (a pole in the open is
-    allowed; a bump on a wall has small jumps). Its probability is ``0.5 + 0.5 * fit`` with ``fit``
-    in [0, 1] falling with the circle residual (``circularity / width``) and with the distance of
-    the circle's radius from the leg range ``[min_radius, max_radius]``; clusters failing the
-    test get ``0.25 * fit``, below any sensible threshold.
+    segment (``linearity >= min_linearity`` or ``radius <= max_line_radius``), and separated from at
+    least one neighbouring cluster by a jump of ``min_jump`` or more (a bump on a wall is not). Its
+    probability is ``0.5 + 0.5 * fit`` with ``fit`` in [0, 1] falling with the circle residual
+    (``circularity / width``) and with the distance of the circle's radius from the leg range
+    ``[min_radius, max_radius]``; clusters failing the test get ``0.25 * fit``, below its
+    ``leg_threshold`` of 0.5.
     """
 
     min_points: int = 3
