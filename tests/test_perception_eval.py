@@ -90,3 +90,12 @@ def test_eval_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     csm.write_text('{"nrays": 2, "theta": [0, 1], "readings": [1, 1], "odometry": [0, 0, 0]}')
     assert main(["eval", "scanmatch", str(csm)]) == 2
     assert "true pose" in capsys.readouterr().err
+
+
+def test_eval_option_errors_are_one_line(shared_data: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bag = shared_data / "legs" / "leg_tracker_positive_2_extracted.bag"
+    assert main(["eval", "tracking", str(bag), "--gt-frame", "fixed"]) == 2
+    assert "--odom-topic" in capsys.readouterr().err
+    assert main(["eval", "tracking", str(bag)]) == 2  # this bag has no /scan_base2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "/scan_base2" in err and "/training_scan" in err

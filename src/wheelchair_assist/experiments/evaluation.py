@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from ..config import ConfigError
 from ..geometry import FloatArray, between, compose, inverse, transform_points, wrap_angle
 from ..io.laserlogs import read_carmen, read_csm_log
 from ..io.rosbag1 import open_bag, positions_from_msg, read_odometry, scan_from_msg
@@ -116,7 +117,7 @@ def eval_legs(
     of other bags; ``"held-out"`` always only the held-out scans; ``"all"`` every scan.
     """
     if split not in ("auto", "held-out", "all"):
-        raise ValueError(f"split must be auto, held-out or all, got {split!r}")
+        raise ConfigError(f"split must be auto, held-out or all, got {split!r}", "split")
     clf, name = load_classifier(classifier)
     det = LegDetector(LegDetectorConfig() if cfg is None else cfg, clf)
     trained_on = {s.get("sha256") for s in getattr(clf, "metadata", {}).get("sources", [])}
@@ -196,9 +197,9 @@ def eval_tracking(
     ``max_seconds`` limits the run to the first seconds of the recording (for quick checks).
     """
     if gt_frame not in ("sensor", "fixed"):
-        raise ValueError(f"gt_frame must be sensor or fixed, got {gt_frame!r}")
+        raise ConfigError(f"gt_frame must be sensor or fixed, got {gt_frame!r}", "gt_frame")
     if gt_frame == "fixed" and odom_topic is None:
-        raise ValueError("gt_frame 'fixed' needs an odometry topic")
+        raise ConfigError("--gt-frame fixed needs an odometry topic (--odom-topic)", "gt_frame")
     clf, name = load_classifier(classifier)
     det = LegDetector(LegDetectorConfig() if detector_cfg is None else detector_cfg, clf)
     tracker = PeopleTracker(TrackerConfig() if tracker_cfg is None else tracker_cfg)

@@ -153,7 +153,8 @@ def match_scans(ref: Reference, points: FloatArray, initial: FloatArray, cfg: Ic
     jac = np.zeros((0, 3))
     res = np.zeros(0)
     x, y, th = float(est[0]), float(est[1]), float(est[2])
-    for it in range(1, c.max_iterations + 1):  # noqa: B007 - the count is reported
+    for _ in range(c.max_iterations):
+        it += 1
         cth, sth = math.cos(th), math.sin(th)
         moved = p @ np.array([[cth, sth], [-sth, cth]]) + (x, y)
         i, normal, r = _correspond(ref, moved, threshold)
