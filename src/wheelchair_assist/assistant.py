@@ -22,11 +22,11 @@ import numpy as np
 
 from .config import AssistantConfig
 from .control import KanayamaTracker, axes_to_command, joystick_direction, read_axes
-from .danger import danger_distance_from_config
-from .geometry import FloatArray, TimedPath
+from .danger import danger_distance_from_config, free_goals
+from .geometry import BoolArray, FloatArray, TimedPath
 from .intention import IntentionEstimate, IntentionEstimator
 from .planning import Planner, PlanRequest, PlanResult, PlanStatus, Scene
-from .sharing import assistance_gains, blend, clip_command
+from .sharing import ALPHA_V_MAX, assistance_gains, blend, clip_command
 from .social import Group, Person, SocialScene
 
 
@@ -196,6 +196,7 @@ class Assistant:
         self._last_t: float | None = None
         self._last_plan_t = -math.inf
         self._prev = (0.0, 0.0)
+        self._ref = (0.0, 0.0)
         self._scene = Scene()
         self._plan_flags: frozenset[Flag] = frozenset()
         self.rejected: Counter[str] = Counter()
@@ -214,6 +215,7 @@ class Assistant:
         self._last_t = None
         self._last_plan_t = -math.inf
         self._prev = (0.0, 0.0)
+        self._ref = (0.0, 0.0)
         self._scene = Scene()
         self._plan_flags = frozenset()
         self.rejected = Counter()
@@ -273,14 +275,29 @@ class Assistant:
         presets, bad = _valid_points(obs.preset_goals, 3)
         if bad:
             self.rejected["preset_goals"] += bad
-        estimate = self.intention.update(pose, phi_star, presets)
+        fp = self.config.chair.footprint
+
+        def is_free(goals: FloatArray) -> BoolArray:
+            return free_goals(
+                pose[:2],
+                goals,
+                fp,
+                points=scene.points,
+                segments=scene.segments,
+                contours=scene.social.contour_array,
+            )
+
+        estimate = self.intention.update(pose, phi_star, presets, is_free)
         self._last_plan_t = obs.t
         result: PlanResult | None = None
         if estimate.goal is None:
             flags.add(Flag.NO_GOAL)
         elif self.planner is not None and self.config.sharing.policy != "none":
             velocity = obs.velocity if obs.velocity is not None else self._prev
-            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene)
+            # Under the proposed sharing the user keeps at least (1 - alpha_v) of the speed: tell the planner.
+            v_op = axes_to_command(reading.jx, reading.jy, self.config.chair)[0]
+            keep = 0.0 if self.config.sharing.policy == "uniform" else (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
+            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene, min_speed=keep)
             try:
                 result = self.planner.plan(request)
             except Exception as exc:  # the control loop must survive any planner fault
@@ -379,9 +396,11 @@ class Assistant:
             flags.add(Flag.PLAN_EXPIRED)
             path = None
         if path is not None:
-            v_r, omega_r = self.tracker.command(pose, path, t)
-        elif cfg.sharing.policy != "none":
-            flags.add(Flag.NO_PLAN)
+            v_r, omega_r = self._smooth_reference(*self.tracker.command(pose, path, t), dt)
+        else:
+            self._ref = (0.0, 0.0)  # no plan: the assistance asks to brake at once (DESIGN 11)
+            if cfg.sharing.policy != "none":
+                flags.add(Flag.NO_PLAN)
         a_v, a_w = assistance_gains(
             cfg.sharing.policy, d_A, cfg.sharing.d_Amin, cfg.sharing.d_Amax, estimate.confidence
         )
@@ -421,6 +440,19 @@ class Assistant:
         return out
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    def _smooth_reference(self, v_r: float, omega_r: float, dt: float) -> tuple[float, float]:
+        """First-order low-pass (time constant ``tracking.smoothing_s``) on the assistance's command: each
+        new plan and each node of a plan steps the tracker's output, which the chair would feel as jerk."""
+        tau = self.config.tracking.smoothing_s
+        if tau <= 0.0:
+            self._ref = (v_r, omega_r)
+            return v_r, omega_r
+        k = dt / (tau + dt)
+        v = self._ref[0] + k * (v_r - self._ref[0])
+        w = self._ref[1] + k * (omega_r - self._ref[1])
+        self._ref = (v, w)
+        return v, w
 
     def _path_safe(self, path: TimedPath, t: float, scene: Scene) -> bool:
         """Whether the rest of ``path`` after ``t`` is still clear of the newest obstacles and spaces."""
