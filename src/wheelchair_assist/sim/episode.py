@@ -19,10 +19,11 @@ import numpy as np
 from ..assistant import Assistant, AssistOutput, Observation
 from ..geometry import FloatArray, Footprint, point_segment_distances, points_in_polygons, segments_intersect
 from ..planning import make_planner, planner_names
+from ..recording import Recorder
 from ..social import Group, Person, SocialScene
 from .chair import ChairBody, MoveResult
 from .events import Collision, ContactKey, ContactTracker, Encroachment, Event, GoalReached, Outcome, Timeout
-from .laser import Laser, point_segment_gap
+from .laser import Laser, beam_angles, point_segment_gap
 from .people import ChairAgent, Crowd, HumanMotion, PeopleSnapshot
 from .scenario import World
 from .user import RouteDriver, UserModel
@@ -174,6 +175,9 @@ class Episode:
         self._spaces = ContactTracker(world.sim.encroachment_release)
         self._owner_rows = np.append(world.walls.owner, -1)  # the index's sentinel row has no owner
         self.seed = 0
+        self.assistant_seed = 0
+        #: Set a :class:`~wheelchair_assist.recording.Recorder` before ``reset`` to record the trial.
+        self.recorder: Recorder | None = None
         self._started = False
 
     # -- lifecycle ----------------------------------------------------------------------------------
@@ -185,7 +189,9 @@ class Episode:
         self.user.reset(np.random.default_rng(user_ss))
         self._laser_rng = np.random.default_rng(laser_ss)
         self.people.reset(np.random.default_rng(people_ss))
-        self.assistant.reset(np.random.default_rng(assist_ss))
+        # An integer seed, so that a recording can name it and a re-run start from it.
+        self.assistant_seed = int(assist_ss.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+        self.assistant.reset(self.assistant_seed)
         self.k = 0
         self.t = 0.0
         self.pose = self.world.chair_start.astype(float).copy()
@@ -224,6 +230,18 @@ class Episode:
         ranges = self.laser.scan(self.pose, self.world.walls.segments, xy, heading, self._laser_rng)
         self._scan_points = self.laser.points(self.pose, ranges)
         self._scan_stamp = self.t
+        if self.recorder is not None:
+            lc = self.world.laser
+            angles = beam_angles(lc.fov_deg, lc.beams)
+            self.recorder.write_scan(
+                self.t,
+                ranges,
+                float(angles[0]),
+                float(angles[1] - angles[0]),
+                lc.min_range,
+                lc.max_range,
+                1.0 / lc.rate_hz,
+            )
 
     def visible_people(self, snap: PeopleSnapshot) -> tuple[list[Person], list[Group]]:
         """The people in line of sight within ``perception_range`` and the groups all of whose members are."""
@@ -324,6 +342,8 @@ class Episode:
         cmd = self.user.act(self.pose, self.dt)
         obs = self.observation(cmd.jx, cmd.jy)
         out = self.assistant.step(obs)
+        if self.recorder is not None:
+            self.recorder.write_step(obs, out)
         events = self.advance(out.v, out.omega)
         self._record(cmd.v_int, cmd.omega_int, cmd.effort, out, self._snap)
         state = SimState(self.t, self.pose.copy(), self.v, self.omega, self._snap)
