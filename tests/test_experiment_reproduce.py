@@ -59,8 +59,21 @@ def test_a_short_reproduce_writes_the_issue_shape(tmp_path: Path, capsys: pytest
     none = doc["frameworks"]["none"]
     # The unassisted right-weak user really hits the wall or enters someone's space.
     assert none["AvgC"]["mean"] + none["AvgS"]["mean"] > 0
+    # Paired differences are over the same trials: their mean is the difference of the means.
+    diff = doc["paired_differences"]["AvgEx"]["proposed-uniform"]
+    expected = doc["frameworks"]["proposed"]["AvgEx"]["mean"] - doc["frameworks"]["uniform"]["AvgEx"]["mean"]
+    assert diff["mean"] == pytest.approx(expected) and diff["n"] == 2
+    assert doc["shape"]["unassisted_collides_or_encroaches"] is True
+    assert set(doc["shape"]) == {
+        "unassisted_collides_or_encroaches",
+        "sharing_without_events",
+        "exertion_means_ordered",
+        "exertion_intervals_disjoint",
+        "exertion_paired_ordered",
+    }
     table = (out / "table.md").read_text()
     assert "| No assistance |" in table and "20.98" in table and "14.51" in table
+    assert "AvgEx proposed - uniform" in table and "Shape of Table I" in table
     for png in ("commands.png", "trajectories.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     err = capsys.readouterr().err

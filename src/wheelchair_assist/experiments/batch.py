@@ -18,7 +18,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from ..config import POLICIES
-from ..sim import Episode, Trace, World, aggregate, trial_metrics
+from ..sim import Episode, Trace, World, aggregate, mean_ci95, trial_metrics
 
 #: The paper's Table I (DESIGN 10): framework -> (AvgC, AvgS, AvgEx), 5 trials each.
 PAPER_TABLE_I: dict[str, tuple[float, float, float]] = {
@@ -185,6 +185,48 @@ def _clean(value: Any) -> Any:
     return value
 
 
+PAIRS = (("proposed", "uniform"), ("uniform", "none"), ("proposed", "none"), ("confidence", "proposed"))
+
+
+def paired_differences(batch: BatchResult, metric: str = "exertion") -> dict[str, Any]:
+    """Mean and 95% interval of ``metric(a) - metric(b)`` over trials matched by index (trial ``i`` has the
+    same seed in every framework: common random numbers), for the pairs of :data:`PAIRS` present."""
+    by: dict[str, dict[int, float]] = {}
+    for o in batch.outputs:
+        by.setdefault(o.framework, {})[o.trial] = float(o.metrics[metric])
+    out: dict[str, Any] = {}
+    for a, b in PAIRS:
+        if a in by and b in by:
+            common = sorted(set(by[a]) & set(by[b]))
+            out[f"{a}-{b}"] = mean_ci95([by[a][i] - by[b][i] for i in common])
+    return out
+
+
+def table_shape(batch: BatchResult) -> dict[str, bool | None]:
+    """The Table I shape of DESIGN 10 checked on this batch (``None`` when a framework is missing)."""
+    s = batch.summaries
+    need = {"none", "uniform", "proposed"}
+    if not need <= set(s):
+        return {
+            "unassisted_collides_or_encroaches": None,
+            "sharing_without_events": None,
+            "exertion_means_ordered": None,
+            "exertion_intervals_disjoint": None,
+            "exertion_paired_ordered": None,
+        }
+    ex = {f: s[f]["AvgEx"] for f in need}
+    diffs = paired_differences(batch)
+    return {
+        "unassisted_collides_or_encroaches": (s["none"]["AvgC"]["mean"] or 0) + (s["none"]["AvgS"]["mean"] or 0) > 0,
+        "sharing_without_events": all(s[f]["AvgC"]["mean"] == 0 and s[f]["AvgS"]["mean"] == 0
+                                      for f in ("uniform", "proposed")),
+        "exertion_means_ordered": ex["proposed"]["mean"] < ex["uniform"]["mean"] < ex["none"]["mean"],
+        "exertion_intervals_disjoint": ex["proposed"]["ci95"][1] < ex["uniform"]["ci95"][0]
+        and ex["uniform"]["ci95"][1] < ex["none"]["ci95"][0],
+        "exertion_paired_ordered": diffs["proposed-uniform"]["ci95"][1] < 0 and diffs["uniform-none"]["ci95"][1] < 0,
+    }  # fmt: skip
+
+
 def results_document(batch: BatchResult) -> dict[str, Any]:
     """``results.json``: scenario, user, trials, seed, per-framework summaries and every trial."""
     w = batch.world
@@ -202,8 +244,12 @@ def results_document(batch: BatchResult) -> dict[str, Any]:
         "planner_rate_hz": w.assistant.planner_rate_hz,
         "timeout_s": w.sim.timeout,
         "frameworks": {f: batch.summaries[f] for f in batch.frameworks},
+        "paired_differences": {"AvgEx": paired_differences(batch, "exertion"),
+                               "AvgC": paired_differences(batch, "collisions"),
+                               "AvgS": paired_differences(batch, "encroachments")},
+        "shape": table_shape(batch),
         "per_trial": per_trial,
-    }
+    }  # fmt: skip
     return dict(_clean(doc))
 
 
@@ -240,9 +286,33 @@ def table_markdown(batch: BatchResult) -> str:
         "The paper's numbers (5 trials each) come from its own rate and user; the shape to compare is the",
         "order: both sharing policies without collisions or encroachments, and AvgEx proposed < uniform < none.",
         "",
-        "## Other metrics (mean [95% interval])",
-        "",
     ]
+    diffs = paired_differences(batch)
+    if diffs:
+        lines += [
+            "Exertion differences over the same trials (trial i has the same seed and user in every framework):",
+            "",
+            "| difference | mean [95% interval] |",
+            "|---|---|",
+            *(f"| AvgEx {k.replace('-', ' - ')} | {_fmt(v, 1)} |" for k, v in diffs.items()),
+            "",
+        ]
+    shape = table_shape(batch)
+    if shape["exertion_means_ordered"] is not None:
+
+        def yes(b: bool | None) -> str:
+            return "yes" if b else "no"
+
+        lines += [
+            "Shape of Table I: unassisted user collides or encroaches: "
+            f"{yes(shape['unassisted_collides_or_encroaches'])}; both sharing policies without either: "
+            f"{yes(shape['sharing_without_events'])}; AvgEx proposed < uniform < none: means "
+            f"{yes(shape['exertion_means_ordered'])}, per-framework intervals disjoint "
+            f"{yes(shape['exertion_intervals_disjoint'])}, paired differences below zero "
+            f"{yes(shape['exertion_paired_ordered'])}.",
+            "",
+        ]
+    lines += ["## Other metrics (mean [95% interval])", ""]
     names = [
         ("time_to_goal", "time to goal [s]", 1),
         ("path_length", "path [m]", 1),
