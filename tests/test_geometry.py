@@ -149,15 +149,3 @@ def test_timed_path_reference_follows_arcs() -> None:
     with pytest.raises(ValueError, match="increase"):
         TimedPath.from_rows(np.array([[0, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0]]))
 
-
-def test_ray_casting_exact_ranges() -> None:
-    from wheelchair_assist.geometry import ray_circle_ranges, ray_segment_ranges
-
-    walls = np.array([[2.0, -5.0, 2.0, 5.0], [-5.0, 1.0, 5.0, 1.0]])
-    ang = np.array([0.0, math.pi / 2, math.pi / 4, math.pi, -math.pi / 2])
-    r = ray_segment_ranges(np.zeros(2), ang, walls)
-    assert r[:3] == pytest.approx([2.0, 1.0, math.sqrt(2)])
-    assert np.isinf(r[3:]).all()
-    c = ray_circle_ranges(np.zeros(2), np.array([0.0, 0.1, math.pi]), np.array([[3.0, 0.0]]), np.array([0.5]))
-    assert c[0] == pytest.approx(2.5)
-    assert 2.5 < c[1] < 3.0 and np.isinf(c[2])

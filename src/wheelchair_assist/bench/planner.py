@@ -27,8 +27,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..config import ChairConfig, PlannerConfig, SocialConfig
-from ..geometry import FloatArray, ray_circle_ranges, ray_segment_ranges
+from ..geometry import FloatArray
 from ..planning import PlanRequest, RiskRRT, Scene
+from ..sim import beam_angles, cast_scan, leg_circles
 from ..social import Person, SocialScene
 from .common import machine, table
 
@@ -79,15 +80,12 @@ def scan_points(
     pose: FloatArray, people: tuple[Person, ...], n_beams: int = 683, fov_deg: float = 240.0, max_range: float = 5.6
 ) -> FloatArray:
     """World points of a simulated scan from ``pose``: walls and two leg circles per person."""
-    ang = pose[2] + np.linspace(-math.radians(fov_deg) / 2, math.radians(fov_deg) / 2, n_beams)
-    r = ray_segment_ranges(pose[:2], ang, WALLS)
-    if people:
-        legs = []
-        for p in people:
-            side = np.array([-math.sin(p.theta), math.cos(p.theta)]) * 0.1
-            legs += [np.array([p.x, p.y]) + side, np.array([p.x, p.y]) - side]
-        r = np.minimum(r, ray_circle_ranges(pose[:2], ang, np.array(legs), np.full(len(legs), 0.06)))
-    ok = r <= max_range
+    local = beam_angles(fov_deg, n_beams)
+    xy = np.array([[p.x, p.y] for p in people]).reshape(-1, 2)
+    legs = leg_circles(xy, np.array([p.theta for p in people]), 0.22, 0.06)
+    r = cast_scan(pose, local, max_range, WALLS, legs)
+    ang = pose[2] + local
+    ok = np.isfinite(r)
     return np.stack([pose[0] + r[ok] * np.cos(ang[ok]), pose[1] + r[ok] * np.sin(ang[ok])], axis=1)
 
 

@@ -20,7 +20,6 @@ from .distances import (
     signed_point_polygon_distances,
 )
 from .footprint import Footprint
-from .raycast import ray_circle_ranges, ray_segment_ranges
 from .se2 import Pose, between, compose, inverse, to_local, transform_points
 from .trajectory import TimedPath
 from .unicycle import ZERO_TWIST, Twist, arc_points, integrate_arc, rollout
@@ -52,8 +51,6 @@ __all__ = [
     "polygon_edges",
     "polygons_array",
     "polygons_edges",
-    "ray_circle_ranges",
-    "ray_segment_ranges",
     "rollout",
     "segment_segment_distances",
     "segments_intersect",
