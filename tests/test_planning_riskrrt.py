@@ -185,3 +185,27 @@ def test_boxed_in_it_stays_clear_of_the_walls() -> None:
     if res.path is not None:
         assert (FP.clearance_segments(res.path.poses, box) > 0.0).all()
         assert res.risk <= PlannerConfig().risk_max
+
+
+def test_scalar_kernels_match_the_vectorised_ones() -> None:
+    from hypothesis import given
+    from hypothesis import strategies as st
+
+    from wheelchair_assist.geometry import integrate_arc
+    from wheelchair_assist.planning.riskrrt import _arc_end, _grid_values
+
+    @given(st.floats(-1.2, 1.2), st.floats(-0.2, 0.0), st.floats(0.1, 1.0), st.sampled_from([1, 3, 5]))
+    def grids(value: float, low: float, high: float, n: int) -> None:
+        assert _grid_values(value, 1.0, 0.3, low, high, n) == pytest.approx(
+            list(control_grid(np.array([value]), 1.0, 0.3, low, high, n)[0])
+        )
+
+    @given(st.floats(-3, 3), st.floats(-0.5, 1.0), st.floats(-1.0, 1.0))
+    def arcs(th: float, v: float, w: float) -> None:
+        ref = integrate_arc(np.array([0.3, -0.2, th]), v, w, 0.3)
+        x, y, t = _arc_end(0.3, -0.2, th, v, w, 0.3)
+        assert (x, y) == pytest.approx((ref[0], ref[1]), abs=1e-12)
+        assert math.cos(t - ref[2]) == pytest.approx(1.0)
+
+    grids()
+    arcs()

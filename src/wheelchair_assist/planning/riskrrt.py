@@ -99,6 +99,27 @@ def _shallowest(depth: IntArray, mask: np.ndarray, limit: int) -> np.ndarray:
     return np.asarray(depth <= max_depth)
 
 
+def _grid_values(value: float, rate: float, dt: float, low: float, high: float, n: int) -> list[float]:
+    """One node's :func:`control_grid` as floats (the same values)."""
+    lo = min(high, max(low, value - rate * dt))
+    hi = min(high, max(low, value + rate * dt))
+    if n == 1:
+        return [min(high, max(low, value))]
+    grid = [lo + (hi - lo) * i / (n - 1) for i in range(n)]
+    if n >= 3 and lo <= 0.0 <= hi:
+        k = 1 + min(range(n - 2), key=lambda i: abs(grid[1 + i]))
+        grid[k] = 0.0
+    return grid
+
+
+def _arc_end(x: float, y: float, th: float, v: float, w: float, dt: float) -> tuple[float, float, float]:
+    """The exact arc of :func:`~wheelchair_assist.geometry.integrate_arc` for one pose, in floats."""
+    half = 0.5 * w * dt
+    chord = v * dt * (math.sin(half) / half if abs(half) > 1e-12 else 1.0)
+    h = th + half
+    return x + chord * math.cos(h), y + chord * math.sin(h), math.remainder(th + w * dt, math.tau)
+
+
 class _Tree:
     """Struct-of-arrays storage; parents always precede their children."""
 
@@ -131,6 +152,23 @@ class _Tree:
         par = np.maximum(parents, 0)
         change = np.abs(states[:, 3] - self.state[par, 3]) + np.abs(states[:, 4] - self.state[par, 4])
         self.effort[idx] = np.where(parents >= 0, self.effort[par] + change, 0.0)
+        self.tried[idx] = False
+        self.n += k
+        return idx
+
+    def add_chain(self, states: FloatArray, parent: int, node_risk: FloatArray, path_risk: FloatArray) -> IntArray:
+        """Add a chain of nodes ``states (K, 6)``, each the child of the previous, the first of ``parent``."""
+        k = states.shape[0]
+        idx = np.arange(self.n, self.n + k)
+        self.state[idx, :6] = states
+        self.state[idx, 6] = np.cos(states[:, 2])
+        self.state[idx, 7] = np.sin(states[:, 2])
+        self.parent[idx] = np.concatenate([[parent], idx[:-1]])
+        self.depth[idx] = self.depth[parent] + 1 + np.arange(k)
+        self.node_risk[idx] = node_risk
+        self.path_risk[idx] = path_risk
+        controls = np.vstack([self.state[parent, 3:5], states[:, 3:5]])
+        self.effort[idx] = self.effort[parent] + np.cumsum(np.abs(np.diff(controls, axis=0)).sum(axis=1))
         self.tried[idx] = False
         self.n += k
         return idx
@@ -429,28 +467,41 @@ class RiskRRT:
 
     def _connect(self, node: int, goal: FloatArray, steps: int) -> IntArray:
         """Grow a chain of up to ``steps`` nodes from ``node`` toward the goal, each taking the grid control
-        whose end is closest to it, and stop at the goal or at the first node over ``risk_max``. Returns the
-        new nodes' indices."""
-        tree, cfg = self._tree, self.cfg
-        state = tree.state[node, :6].copy()
-        states, picks = [], []
+        whose end is nearest the goal plus ``rotation_weight`` times the heading error toward it (a steady
+        approach rather than the zig-zag of the nearest end), and stop at the goal or at the first node over
+        ``risk_max``. Returns the new nodes' indices. Scalar code: one node's 15 controls at a time."""
+        tree, cfg, chair = self._tree, self.cfg, self.chair
+        dt, gx, gy, tol2 = cfg.dt, float(goal[0]), float(goal[1]), cfg.goal_tolerance**2
+        v_high = min(chair.v_max, cfg.v_max)
+        x, y, th, v, w, t = (float(a) for a in tree.state[node, :6])
+        tried = tree.tried[node]
+        states: list[tuple[float, float, float, float, float, float]] = []
+        picks: list[int] = []
         for k in range(steps):
-            v_all, w_all = self._controls(state[None, :])
-            ends = integrate_arc(state[:3], v_all[0], w_all[0], cfg.dt)  # (C, 3)
-            dx, dy = goal[0] - ends[:, 0], goal[1] - ends[:, 1]
-            d2 = dx * dx + dy * dy
-            # Distance plus the heading error toward the goal at the end of the step: a steady approach
-            # rather than the zig-zag of taking the nearest end every time.
-            score = np.sqrt(d2) + cfg.rotation_weight * np.abs(wrap_angle(np.arctan2(dy, dx) - ends[:, 2]))
-            if k == 0:
-                score[tree.tried[node]] = np.inf
-            c = int(np.argmin(score))
-            if not math.isfinite(score[c]):
+            v_low = max(cfg.v_min, min(self._min_speed, v_high, v + chair.a_max * dt))
+            vs = _grid_values(v, chair.a_max, dt, v_low, v_high, cfg.n_v)
+            ws = _grid_values(w, chair.alpha_max, dt, -chair.omega_max, chair.omega_max, cfg.n_omega)
+            best, pick = math.inf, -1
+            end = (x, y, th)
+            for iv, cv in enumerate(vs):
+                for iw, cw in enumerate(ws):
+                    c = iv * cfg.n_omega + iw
+                    if k == 0 and tried[c]:
+                        continue
+                    ex, ey, eth = _arc_end(x, y, th, cv, cw, dt)
+                    dx, dy = gx - ex, gy - ey
+                    err = abs(math.remainder(math.atan2(dy, dx) - eth, math.tau))
+                    score = math.hypot(dx, dy) + cfg.rotation_weight * err
+                    if score < best:
+                        best, pick, end, vw = score, c, (ex, ey, eth), (cv, cw)
+            if pick < 0:
                 break
-            state = np.array([ends[c, 0], ends[c, 1], ends[c, 2], v_all[0, c], w_all[0, c], state[5] + cfg.dt])
-            states.append(state)
-            picks.append(c)
-            if d2[c] <= cfg.goal_tolerance**2:
+            x, y, th = end
+            v, w = vw
+            t += dt
+            states.append((x, y, th, v, w, t))
+            picks.append(pick)
+            if (gx - x) ** 2 + (gy - y) ** 2 <= tol2:
                 break
         if not states:
             return np.zeros(0, dtype=np.int64)
@@ -460,19 +511,12 @@ class RiskRRT:
         path = 1.0 - (1.0 - tree.path_risk[node]) * np.cumprod(1.0 - risk)
         over = np.flatnonzero(path > cfg.risk_max)
         keep = int(over[0]) + 1 if over.size else len(states)
-        added = []
-        parent = node
-        for k in range(keep):
-            tree.tried[parent, picks[k]] = True
-            idx = tree.add(
-                chain[k : k + 1], np.array([parent]), risk[k : k + 1], path[k : k + 1], tree.depth[[parent]] + 1
-            )
-            self._update_open(np.array([parent]))
-            parent = int(idx[0])
-            added.append(parent)
-        out = np.array(added, dtype=np.int64)
-        self._update_open(out)
-        return out
+        idx = tree.add_chain(chain[:keep], node, risk[:keep], path[:keep])
+        parents = np.concatenate([[node], idx[:-1]])
+        tree.tried[parents, np.array(picks[:keep])] = True
+        self._update_open(parents)
+        self._update_open(idx)
+        return idx
 
     def _reached(self, node: int, goal: FloatArray) -> bool:
         st = self._tree.state[node]
