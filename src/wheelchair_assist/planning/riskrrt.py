@@ -53,7 +53,7 @@ def control_grid(
     if n == 1:
         grid = np.clip(v, low, high)[:, None]
     else:
-        grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, n)[None, :]
+        grid = lo[:, None] + (hi - lo)[:, None] * (np.arange(n) / (n - 1))[None, :]
     contains_zero = (lo <= 0.0) & (hi >= 0.0)
     if contains_zero.any() and n >= 3:
         # Snap the interior value closest to zero, so that both bounds stay in the grid.
@@ -396,12 +396,11 @@ class RiskRRT:
         # Nodes that existed when the cycle began are found through a k-d tree (the nearest few by
         # distance, then the full score); nodes grown during the cycle are scored exhaustively.
         n_old = tree.n
-        index = cKDTree(tree.state[:n_old, :2]) if n_old > _KD_MIN else None
+        index = self._open_index(n_old) if n_old > _KD_MIN else None
         while grown < cfg.node_budget:
             if tree.n - n_old > _KD_REBUILD:
                 n_old = tree.n
-                index = cKDTree(tree.state[:n_old, :2])
-            k_near = min(_KD_NEIGHBOURS, n_old)
+                index = self._open_index(n_old)
             if cfg.time_cap_s is not None and time.perf_counter() - start > cfg.time_cap_s:
                 return grown, StopReason.TIME_CAP
             b = min(cfg.batch, cfg.node_budget - grown)
@@ -414,7 +413,7 @@ class RiskRRT:
             u = self._rng.random((b, 3))
             samples = center + (u[:, :2] * 2.0 - 1.0) * half
             samples[u[:, 2] < cfg.goal_bias] = goal[:2]
-            chosen = self._choose_nodes(samples, index, n_old, k_near)
+            chosen = self._choose_nodes(samples, index, n_old)
             ok = chosen >= 0
             if not ok.all():
                 samples, chosen = samples[ok], chosen[ok]
@@ -544,15 +543,22 @@ class RiskRRT:
         proj /= np.maximum(dist, 1e-9)
         score = dist
         score -= k * proj
-        score += cfg.w_risk * risk + k
-        score[~np.broadcast_to(is_open, score.shape)] = np.inf
+        # Closed nodes score inf: added as a (small) per-node offset rather than a boolean mask of the scores.
+        score += np.where(is_open, cfg.w_risk * risk + k, np.inf)
         return score
 
-    def _choose_nodes(self, samples: FloatArray, index: cKDTree | None, n_old: int, k_near: int) -> IntArray:
+    def _open_index(self, n_old: int) -> tuple[cKDTree, IntArray] | None:
+        """A k-d tree of the open nodes among the first ``n_old``, with their indices."""
+        ids = np.flatnonzero(self._tree.is_open[:n_old])
+        if ids.size == 0:
+            return None
+        return cKDTree(self._tree.state[ids, :2]), ids
+
+    def _choose_nodes(self, samples: FloatArray, index: tuple[cKDTree, IntArray] | None, n_old: int) -> IntArray:
         """For each sample ``(B, 2)``, the open node minimising :meth:`_score`; -1 when none is open.
 
-        Nodes indexed by the k-d tree (``< n_old``) are searched among the ``k_near`` nearest; the rest
-        exhaustively.
+        Nodes before ``n_old`` are searched among the ``_KD_NEIGHBOURS`` nearest of those that were open when
+        the k-d tree was built (they rarely close in between); the newer ones exhaustively.
         """
         tree = self._tree
         b = samples.shape[0]
@@ -565,8 +571,9 @@ class RiskRRT:
             best_score = sc[np.arange(b), j]
             best = np.where(np.isfinite(best_score), j + lo, -1)
         if index is not None:
-            _, near = index.query(samples, k=k_near)
-            near = np.asarray(near).reshape(b, -1)
+            kd, ids = index
+            _, pos = kd.query(samples, k=min(_KD_NEIGHBOURS, ids.size))
+            near = ids[np.asarray(pos).reshape(b, -1)]
             sc = self._score(samples, near)
             j = np.argmin(sc, axis=1)
             s_near = sc[np.arange(b), j]
@@ -575,11 +582,13 @@ class RiskRRT:
             best_score = np.where(better, s_near, best_score)
             lost = ~np.isfinite(best_score)
             if lost.any():
-                # Every near node is closed: search all old nodes for those samples.
-                sc = self._score(samples[lost], slice(0, n_old))
-                j = np.argmin(sc, axis=1)
-                found = np.isfinite(sc[np.arange(j.size), j])
-                best[np.flatnonzero(lost)] = np.where(found, j, -1)
+                # Every near node has closed since: search all old open nodes for those samples.
+                old_open = np.flatnonzero(tree.is_open[:n_old])
+                if old_open.size:
+                    sc = self._score(samples[lost], old_open[None, :])
+                    j = np.argmin(sc, axis=1)
+                    found = np.isfinite(sc[np.arange(j.size), j])
+                    best[np.flatnonzero(lost)] = np.where(found, old_open[j], -1)
         return best
 
     def _best_of(self, new: IntArray, goal: FloatArray) -> int:
