@@ -192,7 +192,7 @@ def test_scalar_kernels_match_the_vectorised_ones() -> None:
     from hypothesis import strategies as st
 
     from wheelchair_assist.geometry import integrate_arc
-    from wheelchair_assist.planning.riskrrt import _arc_end, _grid_values
+    from wheelchair_assist.planning.riskrrt import _arc_end, _arcs, _grid_values
 
     @given(st.floats(-1.2, 1.2), st.floats(-0.2, 0.0), st.floats(0.1, 1.0), st.sampled_from([1, 3, 5]))
     def grids(value: float, low: float, high: float, n: int) -> None:
@@ -206,6 +206,9 @@ def test_scalar_kernels_match_the_vectorised_ones() -> None:
         x, y, t = _arc_end(0.3, -0.2, th, v, w, 0.3)
         assert (x, y) == pytest.approx((ref[0], ref[1]), abs=1e-12)
         assert math.cos(t - ref[2]) == pytest.approx(1.0)
+        many = _arcs(np.array([[0.3, -0.2, th, 0.0, 0.0, 0.0]]), np.array([[v, 0.0]]), np.array([[w, 1e-12]]), 0.3)
+        assert many[0, 0] == pytest.approx(ref, abs=1e-12)
+        assert many[0, 1] == pytest.approx(integrate_arc(np.array([0.3, -0.2, th]), 0.0, 1e-12, 0.3), abs=1e-12)
 
     grids()
     arcs()

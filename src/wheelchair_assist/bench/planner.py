@@ -46,7 +46,7 @@ WALLS = np.array(
         [8.0, -10.0, 11.0, -10.0],
     ]
 )
-START = np.array([4.0, 0.0, 0.0])
+START = np.array([6.5, 0.0, 0.0])
 GOAL = np.array([9.5, -3.0, -math.pi / 2])
 BOUNDS = ((-2.0, 12.0), (-10.0, 1.2))
 
@@ -54,7 +54,7 @@ BOUNDS = ((-2.0, 12.0), (-10.0, 1.2))
 def make_people(n: int, seed: int = 7) -> tuple[Person, ...]:
     """``n`` people, at least 1.5 m from the start, placed so that the passage stays open when few:
     half stand against a wall facing along the passage (none at the junction), half walk along it
-    (0.5-1.2 m/s; in the corridor in the chair's direction, in the hallway either way)."""
+    (0.5-1.2 m/s) the way the chair goes (along the corridor, then down the hallway)."""
     rng = np.random.default_rng(seed)
     out: list[Person] = []
     while len(out) < n:
@@ -64,7 +64,7 @@ def make_people(n: int, seed: int = 7) -> tuple[Person, ...]:
         if in_hallway:
             x = 9.5 + side * (1.2 if standing else 0.6)
             y = float(rng.uniform(-9.5, -1.8) if not standing else rng.uniform(-9.5, -3.5))
-            heading = side * math.pi / 2
+            heading = side * math.pi / 2 if standing else -math.pi / 2
         else:
             x = float(rng.uniform(1.5, 11.5) if not standing else rng.uniform(1.5, 7.0))
             y = side * (0.9 if standing else 0.6)
@@ -332,7 +332,7 @@ def run(quick: bool = False) -> dict[str, Any]:
         "benchmark": "planner",
         "world": (
             "corridor (2.4 m) turning right into a hallway; 683-beam scan; "
-            "start 4 m before the corner, goal 3 m into the hallway"
+            "start 1.5 m before the corner, goal 3 m into the hallway"
         ),
         "people": 10,
         "ours_nodes_per_s": ours_rate,

@@ -48,10 +48,11 @@ def control_grid(
     zero (so the planner can always go straight or stop), for ``n >= 3``.
     """
     v = np.asarray(value, dtype=float).reshape(-1)
-    lo = np.clip(v - rate * dt, low, high)
-    hi = np.clip(v + rate * dt, low, high)
+    # minimum/maximum rather than clip: cheaper on the small arrays of the growth loop.
+    lo = np.minimum(np.maximum(v - rate * dt, low), high)
+    hi = np.minimum(np.maximum(v + rate * dt, low), high)
     if n == 1:
-        grid = np.clip(v, low, high)[:, None]
+        grid = np.minimum(np.maximum(v, low), high)[:, None]
     else:
         grid = lo[:, None] + (hi - lo)[:, None] * (np.arange(n) / (n - 1))[None, :]
     contains_zero = (lo <= 0.0) & (hi >= 0.0)
@@ -110,6 +111,20 @@ def _grid_values(value: float, rate: float, dt: float, low: float, high: float, 
         k = 1 + min(range(n - 2), key=lambda i: abs(grid[1 + i]))
         grid[k] = 0.0
     return grid
+
+
+def _arcs(states: FloatArray, v: FloatArray, w: FloatArray, dt: float) -> FloatArray:
+    """End poses ``(K, C, 3)`` of controls ``v, w (K, C)`` held ``dt`` s from nodes ``states (K, 6+)``: the
+    exact arc of :func:`~wheelchair_assist.geometry.integrate_arc`, without its generality (hot loop)."""
+    half = (0.5 * dt) * w
+    small = np.abs(half) < 1e-9
+    chord = (v * dt) * np.where(small, 1.0, np.sin(half) / np.where(small, 1.0, half))
+    heading = states[:, 2:3] + half
+    out = np.empty((*v.shape, 3))
+    out[..., 0] = states[:, 0:1] + chord * np.cos(heading)
+    out[..., 1] = states[:, 1:2] + chord * np.sin(heading)
+    out[..., 2] = np.pi - np.mod(np.pi - (states[:, 2:3] + w * dt), 2.0 * np.pi)  # wrapped to (-pi, pi]
+    return out
 
 
 def _arc_end(x: float, y: float, th: float, v: float, w: float, dt: float) -> tuple[float, float, float]:
@@ -423,7 +438,7 @@ class RiskRRT:
             # ending closest to it (see _assign_controls for samples that share a node).
             ns = tree.state[chosen]
             v_all, w_all = self._controls(ns)
-            ends = integrate_arc(ns[:, None, :3], v_all, w_all, cfg.dt)  # (K, C, 3)
+            ends = _arcs(ns, v_all, w_all, cfg.dt)  # (K, C, 3)
             d2 = (ends[..., 0] - samples[:, 0:1]) ** 2 + (ends[..., 1] - samples[:, 1:2]) ** 2
             d2[tree.tried[chosen]] = np.inf
             assigned = _assign_controls(chosen, d2, n_c)
@@ -468,7 +483,8 @@ class RiskRRT:
         """Grow a chain of up to ``steps`` nodes from ``node`` toward the goal, each taking the grid control
         whose end is nearest the goal plus ``rotation_weight`` times the heading error toward it (a steady
         approach rather than the zig-zag of the nearest end), and stop at the goal or at the first node over
-        ``risk_max``. Returns the new nodes' indices. Scalar code: one node's 15 controls at a time."""
+        ``risk_max``. The first step tries every untried control, the next ones the grid's fastest speed
+        with each turn rate. Returns the new nodes' indices. Scalar code: one node at a time."""
         tree, cfg, chair = self._tree, self.cfg, self.chair
         dt, gx, gy, tol2 = cfg.dt, float(goal[0]), float(goal[1]), cfg.goal_tolerance**2
         v_high = min(chair.v_max, cfg.v_max)
@@ -482,7 +498,10 @@ class RiskRRT:
             ws = _grid_values(w, chair.alpha_max, dt, -chair.omega_max, chair.omega_max, cfg.n_omega)
             best, pick = math.inf, -1
             end = (x, y, th)
-            for iv, cv in enumerate(vs):
+            # After the first step only the fastest speed of the grid: the chain heads for the goal.
+            rows = range(len(vs)) if k == 0 else (len(vs) - 1,)
+            for iv in rows:
+                cv = vs[iv]
                 for iw, cw in enumerate(ws):
                     c = iv * cfg.n_omega + iw
                     if k == 0 and tried[c]:
