@@ -281,7 +281,7 @@ class PlannerConfig:
     max_nodes: int = 20000
     keep_nodes: int = 2500
     time_cap_s: float | None = None
-    batch: int = 32
+    batch: int = 48
     stop_at_goal: bool = False
     risk_max: float = 0.3
     goal_tolerance: float = 0.3

@@ -12,7 +12,9 @@ planners plan for the same unicycle (the chair's limits), hold each control for 
 
 Reported: nodes per second of both and the ratio (ours / peer), the time to a first path reaching the
 goal region, the cost of a 500-node cycle and its p99 while the chair drives along its plan, and how
-both scale with 0, 10, 50 and 200 people. The process is pinned to one core when the OS allows it.
+both scale with 0, 10, 50 and 200 people. The process is pinned to one core when the OS allows it, and
+the nodes-per-second figures are the best of interleaved rounds of both planners (the machine's load
+moves single runs by tens of percent).
 """
 
 from __future__ import annotations
@@ -295,11 +297,17 @@ def run(quick: bool = False) -> dict[str, Any]:
     pinned = _pin_one_core()
     _quiet_ompl()
     nodes = 1500 if quick else 5000
-    repeats = 1 if quick else 3
-    peer_seconds = 0.3 if quick else 2.0
+    repeats = 1 if quick else 5
+    peer_seconds = 0.3 if quick else 1.0
     world10 = make_world(10)
-    ours_rate, ours_safe = ours_nodes_per_s(world10, nodes, repeats)
-    peer_rate = peer_nodes_per_s(world10, peer_seconds)
+    # Interleaved rounds, best of each side: the machine's load moves both by tens of percent.
+    ours_rates, peer_rates, safe = [], [], []
+    for k in range(repeats):
+        r, sh = ours_nodes_per_s(world10, nodes, 1, seed=k)
+        ours_rates.append(r)
+        safe.append(sh)
+        peer_rates.append(peer_nodes_per_s(world10, peer_seconds))
+    ours_rate, peer_rate, ours_safe = max(ours_rates), max(peer_rates), float(np.median(safe))
     cycles = ours_cycles(10, 20 if quick else 150)
     scaling = []
     for n in (0, 10, 50, 200):
@@ -336,8 +344,10 @@ def run(quick: bool = False) -> dict[str, Any]:
         ),
         "people": 10,
         "ours_nodes_per_s": ours_rate,
+        "ours_nodes_per_s_rounds": ours_rates,
         "ours_share_within_risk_max": ours_safe,
         "peer_nodes_per_s": peer_rate,
+        "peer_nodes_per_s_rounds": peer_rates,
         "ratio": ours_rate / peer_rate,
         "ours_time_to_goal_s": ours_ttg,
         "peer_time_to_goal_s": peer_ttg,
