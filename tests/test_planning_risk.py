@@ -30,11 +30,12 @@ def test_disc_overlap_matches_monte_carlo() -> None:
 def test_static_risk_golden() -> None:
     scene = Scene(points=np.array([[1.0, 0.0]]))
     model = RiskModel(scene, Footprint(0.45), CFG, SocialConfig())
-    r = model.static_risk(np.array([[0.55, 0.0], [0.0, 0.0], [0.45, 0.0]]))
+    m = CFG.obstacle_margin  # the footprint is inflated by it
+    r = model.static_risk(np.array([[0.55 - m, 0.0], [-m, 0.0], [0.45 - m, 0.0]]))
     assert r[0] == pytest.approx(0.5)  # touching
     assert r[1] < 1e-20  # 0.55 m away with 5 cm noise
     assert r[2] == pytest.approx(0.02275, abs=1e-4)  # a 10 cm (2 sigma) gap
-    assert model.static_risk(np.array([[0.65, 0.0]]))[0] == pytest.approx(0.97725, abs=1e-4)  # 10 cm overlap
+    assert model.static_risk(np.array([[0.65 - m, 0.0]]))[0] == pytest.approx(0.97725, abs=1e-4)  # 10 cm overlap
     pts = sample_segments(np.array([[0.0, 0.0, 1.0, 0.0]]), 0.25)
     assert pts.shape == (5, 2) and np.allclose(pts[:, 0], [0, 0.25, 0.5, 0.75, 1.0])
 

@@ -257,7 +257,8 @@ class PlannerConfig:
     ``node_budget`` nodes are grown per cycle; ``time_cap_s`` (optional) also stops a cycle by the wall
     clock, which makes results depend on the machine. ``batch`` samples are drawn and expanded together
     (1 gives the strictly sequential algorithm). ``social_weight`` scales the disturbance risk outside the
-    social contours, and ``social_margin`` inflates the footprint for the social field. At most
+    social contours, and ``social_margin`` inflates the footprint for the social field (``obstacle_margin``
+    for walls and laser points). At most
     ``keep_nodes`` nodes are kept from one cycle to the next (the shallowest ones), which bounds the cost
     of refreshing their risks. ``stop_at_goal`` ends a cycle as soon as a node within ``goal_tolerance``
     of the goal is grown. A goal-biased sample also grows a greedy chain of up to ``connect_steps`` nodes
@@ -287,6 +288,7 @@ class PlannerConfig:
     goal_tolerance: float = 0.3
     off_path_tolerance: float = 0.3
     obstacle_sigma: float = 0.05
+    obstacle_margin: float = 0.1
     person_radius: float = 0.25
     prediction_sigma0: float = 0.1
     prediction_sigma_rate: float = 0.2
@@ -325,6 +327,7 @@ class PlannerConfig:
             "prediction_sigma_rate_standing",
             "social_weight",
             "social_margin",
+            "obstacle_margin",
         )
         _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "keep_nodes", "batch")
         if isinstance(self.connect_steps, bool) or not isinstance(self.connect_steps, int) or self.connect_steps < 0:

@@ -4,9 +4,9 @@ collides with something (DESIGN 6, paper IV-B).
 Three kinds of risk, combined per node as ``1 - prod(1 - p)``:
 
 - **static**: laser points and map walls. The chair is a disc (a polygon footprint uses its bounding
-  disc, the conservative reading); obstacle positions carry Gaussian noise ``obstacle_sigma``, so with
-  the gap ``g`` between the disc and the nearest obstacle point ``p = Phi(-g / obstacle_sigma)``
-  (0.5 when touching).
+  disc, the conservative reading) inflated by ``obstacle_margin`` (room for tracking errors); obstacle
+  positions carry Gaussian noise ``obstacle_sigma``, so with the gap ``g`` between the inflated disc and
+  the nearest obstacle point ``p = Phi(-g / obstacle_sigma)`` (0.5 when touching).
 - **people**: each person is a disc of ``person_radius`` whose centre at time ``t`` follows the
   constant-velocity prediction with isotropic Gaussian uncertainty ``sigma(t)``. The probability that
   the two discs overlap is exact: ``P(|X - c| <= R)`` for ``X ~ N(mu, sigma^2 I)``, a non-central
@@ -139,7 +139,7 @@ class RiskModel:
         if self._tree is None:
             return np.zeros(xy.shape[0])
         d, _ = self._tree.query(xy, k=1)
-        gap = np.asarray(d) - self.radius
+        gap = np.asarray(d) - self.radius - self.cfg.obstacle_margin
         return np.asarray(0.5 * erfc(gap / (self.cfg.obstacle_sigma * math.sqrt(2.0))))
 
     def people_risk(self, xy: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
