@@ -52,7 +52,7 @@ def test_reaches_a_goal_ahead_with_exact_unicycle_edges() -> None:
 def test_goes_around_a_wall_without_collision() -> None:
     wall = np.array([[1.5, -1.0, 1.5, 1.0]])
     scene = Scene(segments=wall)
-    _, res = plan_once(scene, (3.0, 0.0, 0.0), budget=3000)
+    _, res = plan_once(scene, (3.0, 0.0, 0.0), budget=5000)
     path = res.path
     assert res.status is PlanStatus.REACHED
     clearance = FP.clearance_segments(path.poses, wall)
@@ -70,7 +70,7 @@ def test_keeps_out_of_a_personal_space() -> None:
         np.array([[1.6, 0.0, 0.0]]), [personal_contour(np.array([1.6, 0.35, -math.pi / 2]), SOCIAL)]
     )
     assert straight_gap[0] < 0  # the straight line would encroach
-    _, res = plan_once(scene, (3.5, 0.0, 0.0), budget=3000)
+    _, res = plan_once(scene, (3.5, 0.0, 0.0), budget=5000)
     assert res.status is PlanStatus.REACHED
     contour = personal_contour(np.array([person.x, person.y, person.theta]), SOCIAL)
     gap = FP.clearance_regions(res.path.poses, [contour])
@@ -82,7 +82,7 @@ def test_goes_around_a_group_not_through() -> None:
     people = (Person(1.8, -0.6, math.pi / 2), Person(1.8, 0.6, -math.pi / 2))
     group = Group.from_members(people, [0, 1], SOCIAL.stride)
     scene = Scene(social=SocialScene(people, (group,), SOCIAL))
-    _, res = plan_once(scene, (3.6, 0.0, 0.0), budget=3000)
+    _, res = plan_once(scene, (3.6, 0.0, 0.0), budget=5000)
     assert res.status is PlanStatus.REACHED
     gap = FP.clearance_regions(res.path.poses, scene.social.contour_array)
     assert (gap > 0.0).all()

@@ -263,7 +263,7 @@ class PlannerConfig:
     of refreshing their risks. ``stop_at_goal`` ends a cycle as soon as a node within ``goal_tolerance``
     of the goal is grown. A goal-biased sample also grows a greedy chain of up to ``connect_steps`` nodes
     toward the goal (0: off). Plans use speeds in ``[v_min, v_max]`` (m/s, ``v_max`` also bounded by the
-    chair's): 0.5 m/s, a cautious pace among people; the user may drive faster under the proposed sharing.
+    chair's): 0.4 m/s, a cautious pace among people; the user may drive faster under the proposed sharing.
     """
 
     dt: float = 0.3
@@ -297,7 +297,7 @@ class PlannerConfig:
     social_weight: float = 0.01
     social_margin: float = 0.15
     v_min: float = -0.1
-    v_max: float = 0.5
+    v_max: float = 0.4
     grid_resolution: float = 0.05
     grid_size: float = 12.0
 
