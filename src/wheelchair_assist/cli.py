@@ -266,6 +266,155 @@ def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 # ---- end of the simulator block ------------------------------------------------------------------
 
 
+# ---- interactive window: drive and replay (issue 7) ----------------------------------------------
+
+
+def _window_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, got {text!r}") from None
+    if w < 320 or h < 240:
+        raise argparse.ArgumentTypeError(f"the window needs at least 320x240 px, got {text!r}")
+    return w, h
+
+
+def _cmd_drive(args: argparse.Namespace) -> int:
+    from .recording import RecordingError
+
+    try:
+        from .viz.inputs import GamepadMapping, load_script
+        from .viz.session import DriveOptions, DriveSession, default_recording
+        from .viz.window import run_drive
+    except ImportError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    if args.headless and args.script is None:
+        print("wheelchair-assist: error: --headless needs --script FILE (nobody is there to drive)", file=sys.stderr)
+        return 2
+    try:
+        script = load_script(args.script) if args.script is not None else None
+    except RecordingError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    record = None if args.no_record else (args.record or default_recording(args.scenario))
+    source = "script" if script is not None else "keyboard/gamepad"
+    opts = DriveOptions(args.scenario, args.policy, args.impairment, args.planner, args.seed, args.timeout, record,
+                        source)  # fmt: skip
+    try:
+        session = DriveSession(opts)
+    except (ValueError, RecordingError) as exc:
+        if isinstance(exc, ConfigError):
+            raise
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    mapping = GamepadMapping.from_axes(args.axes, args.dead_zone)
+    report = run_drive(session, script=script, headless=args.headless, size=args.size, fps=args.fps,
+                       mapping=mapping, screenshot=args.screenshot, max_seconds=args.max_seconds)  # fmt: skip
+    print(report.render())
+    for p in report.recordings:
+        print(f"recorded {p}")
+    if args.screenshot is not None:
+        print(f"wrote {args.screenshot}")
+    return 0
+
+
+def _cmd_replay_window(args: argparse.Namespace) -> int:
+    """``replay FILE``: the window; ``--render OUT`` a GIF/MP4; ``--plots DIR`` Fig. 10 plots; ``--resim``
+    re-simulates the scenario; ``--rerun`` re-runs the core (``wheelchair_assist.recording.rerun``)."""
+    from . import recording
+    from .recording import RecordingError, read_recording
+
+    try:
+        rec = read_recording(args.file)
+        if args.rerun:
+            report = recording.rerun(rec, planner_name=args.planner)
+            print(report.render())
+            switched = [s for s in rec.meta.get("switches", []) if s.get("kind") == "policy"]
+            if switched:
+                print(f"note: the policy was switched live at t = {switched[0]['t']:.2f} s; the core re-runs with the "
+                      "recorded configuration's policy throughout (--resim follows the switches)")  # fmt: skip
+            return 0 if report.identical else 1
+        from .viz.session import ReplayData, recorded_world, resimulate
+
+        if args.resim:
+            sim_report = resimulate(rec, args.data_dir)
+            print(sim_report.render())
+            return 0 if sim_report.identical else 1
+        world = recorded_world(rec, args.data_dir)
+        data = ReplayData(rec, world)
+        if args.render is not None or args.plots is not None:
+            if args.render is not None:
+                from .viz.window import render_recording
+
+                print(f"wrote {render_recording(data, args.render, size=args.size, fps=args.fps)}")
+            if args.plots is not None:
+                from .viz.experiment import plot_commands, plot_trajectories
+
+                name = str(rec.meta.get("policy", rec.config.sharing.policy))
+                print(f"wrote {plot_commands({name: data.trace()}, args.plots / 'commands.png')}")
+                if world is not None:
+                    out = plot_trajectories(world, {name: [data.xy]}, args.plots / "trajectory.png", rec.path.name)
+                    print(f"wrote {out}")
+            return 0
+        from .viz.window import run_replay
+
+        frames = run_replay(data, headless=args.headless, size=args.size, speed=args.speed,
+                            screenshot=args.screenshot)  # fmt: skip
+        print(f"{frames} frames of {len(data)} steps ({data.t[-1] - data.t[0]:.1f} s)")
+    except RecordingError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _add_interactive_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from .control import IMPAIRMENTS
+
+    p = sub.add_parser("drive", help="drive a scenario yourself in a window (gamepad or keyboard), assistance live")
+    p.add_argument("scenario", nargs="?", default="corridor_group", help="a scenario file or a shipped name")
+    p.add_argument("--policy", default="proposed", choices=["none", "uniform", "proposed", "confidence"])
+    p.add_argument("--impairment", default=None, choices=list(IMPAIRMENTS),
+                   help="between your hand and the joystick (default: the scenario's)")  # fmt: skip
+    p.add_argument("--planner", default=None, help="planner name (default: the scenario's, else riskrrt)")
+    p.add_argument("--seed", type=int, default=0, help="the trial's seed (people, laser, goals)")
+    p.add_argument("--timeout", type=float, default=None, metavar="S", help="end the trial after S s (default 1 h)")
+    p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
+                   help="where to record (default results/recordings/drive-SCENARIO-TIME.mcap)")  # fmt: skip
+    p.add_argument("--no-record", action="store_true", help="record nothing")
+    p.add_argument("--script", type=Path, default=None, metavar="FILE",
+                   help="joystick from a script (.yaml, .csv) or a recording (.mcap) instead of a person")  # fmt: skip
+    p.add_argument("--headless", action="store_true", help="no window, as fast as possible (needs --script)")
+    p.add_argument("--axes", default="0,-1", metavar="X,Y", help="gamepad stick axes; a leading - inverts (F310: 0,-1)")
+    p.add_argument("--dead-zone", type=float, default=0.1, help="the gamepad stick's own radial dead zone")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second (headless: per simulated second)")
+    p.add_argument("--size", type=_window_size, default=(1280, 800), metavar="WxH", help="window size in px")
+    p.add_argument("--screenshot", type=Path, default=None, metavar="PNG", help="save the last frame")
+    p.add_argument("--max-seconds", type=float, default=None, metavar="S", help="stop after S simulated seconds")
+    p.set_defaults(handler=_cmd_drive)
+
+    p = sub.add_parser("replay", help="play a recording in the window, render it (GIF/MP4, plots), or re-run it")
+    p.add_argument("file", type=Path, metavar="FILE", help="a recording (.mcap or its bag directory)")
+    p.add_argument("--render", type=Path, default=None, metavar="OUT", help="write a .gif or .mp4, no window")
+    p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write the Fig. 10-style plots")
+    p.add_argument("--resim", action="store_true", help="re-simulate the recorded scenario and compare the states")
+    p.add_argument("--rerun", action="store_true", help="re-run the core on the recorded inputs and compare")
+    p.add_argument("--planner", default=None, help="with --rerun: another planner")
+    p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
+    p.add_argument("--headless", action="store_true", help="play through once without a window")
+    p.add_argument("--fps", type=float, default=5.0, help="frames per second of --render")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed")
+    p.add_argument("--size", type=_window_size, default=(800, 500), metavar="WxH", help="frame size in px")
+    p.add_argument("--screenshot", type=Path, default=None, metavar="PNG", help="save the last frame")
+    p.set_defaults(handler=_cmd_replay_window)
+
+
+# ---- end of the interactive block ----------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import bench
 
@@ -294,6 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_check_config)
     _add_sim_commands(sub)  # simulator and experiments (issue 4)
     _add_eval_parser(sub)  # perception on recorded data (issue 5)
+    _add_interactive_commands(sub)  # the interactive window: drive, replay (issue 7)
     return parser
 
 

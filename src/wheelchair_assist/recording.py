@@ -233,6 +233,11 @@ class Recorder:
         self._writer.write(conn, _ns(t), self._ts.serialize_cdr(msg, msg.__msgtype__))
         self._t_last = max(self._t_last, float(t))
 
+    def write_array(self, topic: str, rows: FloatArray, labels: Sequence[str], t: float) -> None:
+        """Rows of numbers as a ``std_msgs/Float64MultiArray`` (the second dimension's label lists
+        ``labels``) on any topic, e.g. a tool's own ``/interactive/*`` data beside the standard topics."""
+        self.write_message(topic, self._array(rows, labels), t)
+
     def write_raw(self, topic: str, msgtype: str, cdr: bytes, t: float) -> None:
         self._writer.write(self._conn(topic, msgtype), _ns(t), cdr)
         self._t_last = max(self._t_last, float(t))

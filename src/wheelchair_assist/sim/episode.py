@@ -219,6 +219,11 @@ class Episode:
         return SimState(self.t, self.pose.copy(), self.v, self.omega, self.people.snapshot())
 
     @property
+    def scan_points(self) -> FloatArray:
+        """The last scan's returns ``(K, 2)`` in the world (what the assistant sees of the obstacles)."""
+        return self._scan_points
+
+    @property
     def done(self) -> bool:
         return self.outcome is not None
 
