@@ -20,7 +20,7 @@ from wheelchair_assist.config import AssistantConfig
 from wheelchair_assist.geometry import Footprint
 from wheelchair_assist.recording import STATE_FIELDS, read_recording
 from wheelchair_assist.social import Group, Person, SocialScene
-from wheelchair_assist.viz.inputs import LAYERS, JoystickScript, load_script
+from wheelchair_assist.viz.inputs import LAYERS, Action, JoystickScript, load_script
 from wheelchair_assist.viz.session import (
     DriveOptions,
     DriveSession,
@@ -139,6 +139,7 @@ def test_replay_shows_the_recorded_states(drive: dict[str, object]) -> None:
     assert data.frame(199).impairment == "left-weak" and data.frame(100).impairment == "right-weak"
     assert data.frame(199).metrics["exertion"] == pytest.approx(drive["report"].metrics["exertion"])  # type: ignore[attr-defined]
     assert run_replay(data, headless=True, fps=2.0) == 20  # 10 s at 2 frames/s
+    assert run_replay(data, headless=False, size=(640, 400), max_frames=3) == 3  # the window, dummy driver
     trace = data.trace()
     assert np.array_equal(trace["x"], rec.column("x")) and trace["effort"].sum() > 0
 
@@ -282,3 +283,18 @@ def test_cli_drive_headless_then_replay(tmp_path: Path, capsys: pytest.CaptureFi
     assert "--script" in capsys.readouterr().err
     assert main(["replay", str(tmp_path / "missing.mcap")]) == 2
     assert "no such recording" in capsys.readouterr().err
+
+
+def test_scripted_pause_and_restart(tmp_path: Path) -> None:
+    forward = (np.array([0.0]), np.array([[0.0, 0.6]]))
+    pause = JoystickScript(*forward, end=3.0, actions=(Action(1.0, "pause"), Action(2.0, "pause")))
+    session = DriveSession(DriveOptions(seed=2, record=None, source="script"))
+    report = run_drive(session, script=pause, headless=True, fps=4.0)
+    assert report.steps == 40 and session.t == pytest.approx(2.0)  # 1 s of the 3 s script was paused
+    restart = JoystickScript(*forward, end=3.0, actions=(Action(1.0, "restart"),))
+    session = DriveSession(DriveOptions(seed=2, record=tmp_path / "trial.mcap", source="script"))
+    report = run_drive(session, script=restart, headless=True, fps=4.0)
+    assert report.steps == 60 and [p.name for p in report.recordings] == ["trial.mcap", "trial-2.mcap"]
+    first, second = (read_recording(p) for p in report.recordings)
+    assert first.state.shape[0] == 20 and second.state.shape[0] == 40
+    assert (first.meta["seed"], second.meta["seed"]) == (2, 3)

@@ -134,6 +134,10 @@ class PlanOutput:
     scene: Scene
 
 
+#: Largest coordinate (m) an input point may have; farther ones are rejected as out of range.
+MAX_COORDINATE = 1.0e6
+
+
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
     if points is None:
         return np.zeros((0, width)), 0
@@ -145,7 +149,9 @@ def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, in
             arr = arr.reshape(-1, width)
         except ValueError:
             return np.zeros((0, width)), int(arr.size)
-    ok = np.isfinite(arr).all(axis=1)
+    # Finite but absurd coordinates (beyond MAX_COORDINATE m) are out of range too: they would overflow
+    # the distance computations.
+    ok = (np.isfinite(arr) & (np.abs(arr) <= MAX_COORDINATE)).all(axis=1)
     return arr[ok], int(arr.shape[0] - np.count_nonzero(ok))
 
 

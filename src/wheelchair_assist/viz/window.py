@@ -584,10 +584,10 @@ def run_drive(
 
 
 def run_replay(data: ReplayData, *, headless: bool = False, size: tuple[int, int] = (1280, 800), fps: float = 30.0,
-               speed: float = 1.0, screenshot: Path | None = None) -> int:  # fmt: skip
+               speed: float = 1.0, screenshot: Path | None = None, max_frames: int | None = None) -> int:  # fmt: skip
     """Play a recording in the window (space: pause, left/right: -/+ 2 s, +/-: speed, r: from the start,
-    layer keys as when driving, q: quit). Headless, it runs through once as fast as it can. Returns the
-    number of frames drawn."""
+    layer keys as when driving, q: quit). Headless, it runs through once as fast as it can. Stops after
+    ``max_frames`` frames when given. Returns the number of frames drawn."""
     pg = _pygame()
     renderer = Renderer()
     if headless:
@@ -642,6 +642,8 @@ def run_replay(data: ReplayData, *, headless: bool = False, size: tuple[int, int
         if not headless:
             pg.display.flip()
         elif t >= t_end:
+            running = False
+        if max_frames is not None and frames >= max_frames:
             running = False
     if screenshot is not None:
         save_png(surface, screenshot)
