@@ -149,6 +149,14 @@ def test_replay_renders_a_gif(drive: dict[str, object], tmp_path: Path) -> None:
     out = render_recording(ReplayData(rec, recorded_world(rec)), tmp_path / "replay.gif", size=(480, 320), fps=2.0)
     gif = Image.open(out)
     assert gif.size == (480, 320) and gif.n_frames == 20
+    mp4 = render_recording(ReplayData(rec, recorded_world(rec)), tmp_path / "replay.mp4", size=(480, 320), fps=2.0)
+    head = mp4.read_bytes()[:12]
+    assert head[4:8] == b"ftyp"  # an MP4 container
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(str(mp4))
+    assert reader.count_frames() == 20 and reader.get_data(0).shape[:2] == (320, 480)
+    reader.close()
     with pytest.raises(ValueError, match=r"\.gif or an \.mp4"):
         render_recording(ReplayData(rec), tmp_path / "replay.avi")
 
