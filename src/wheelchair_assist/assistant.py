@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -50,10 +51,16 @@ class Flag(enum.Enum):
     KEPT_LAST_PATH = "kept_last_path"
     PATH_UNSAFE = "path_unsafe"
     OUTPUT_CLIPPED = "output_clipped"
+    # Appended (recordings store flags as bits in this order).
+    INVALID_TIME = "invalid_time"
+    INVALID_VELOCITY = "invalid_velocity"
+    PEOPLE_LIMITED = "people_limited"
+    INVALID_GOALS = "invalid_goals"
 
 
 STOP_FLAGS = frozenset(
     {
+        Flag.INVALID_TIME,
         Flag.JOYSTICK_AT_REST,
         Flag.INVALID_JOYSTICK,
         Flag.STALE_JOYSTICK,
@@ -64,6 +71,7 @@ STOP_FLAGS = frozenset(
 )
 # The order in which a stop is explained when several hold.
 _STOP_ORDER = (
+    Flag.INVALID_TIME,
     Flag.INVALID_POSE,
     Flag.STALE_POSE,
     Flag.STALE_SCAN,
@@ -136,12 +144,49 @@ class PlanOutput:
 
 #: Largest coordinate (m) an input point may have; farther ones are rejected as out of range.
 MAX_COORDINATE = 1.0e6
+#: Fastest a person may be reported to move (m/s); a faster velocity is rejected (zeroed).
+MAX_PERSON_SPEED = 15.0
+
+
+def _number(value: object) -> float | None:
+    """``value`` as a finite float, or None (non-numbers, booleans, NaN and infinities)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        return None
+    f = float(value)
+    return f if math.isfinite(f) else None
+
+
+def _read_pose(pose: object) -> FloatArray | None:
+    """The pose as ``(3,)`` floats, or None when it is not three finite numbers within range."""
+    try:
+        arr = np.asarray(pose, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if arr.size != 3:
+        return None
+    arr = arr.reshape(3)
+    if not (np.isfinite(arr).all() and (np.abs(arr[:2]) <= MAX_COORDINATE).all()):
+        return None
+    return arr
+
+
+def _read_stick(joystick: object) -> tuple[float, float]:
+    """The two axes of ``joystick``, NaN when it is not a pair (then read as invalid, hence at rest)."""
+    try:
+        jx, jy = joystick  # type: ignore[misc]
+    except (TypeError, ValueError):
+        return math.nan, math.nan
+    x, y = _number(jx), _number(jy)
+    return (math.nan if x is None else x), (math.nan if y is None else y)
 
 
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
     if points is None:
         return np.zeros((0, width)), 0
-    arr = np.asarray(points, dtype=float)
+    try:
+        arr = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):  # ragged or non-numeric: nothing of it can be trusted
+        return np.zeros((0, width)), max(1, len(points) if hasattr(points, "__len__") else 1)
     if arr.size == 0:
         return np.zeros((0, width)), 0
     if arr.ndim != 2 or arr.shape[1] != width:
@@ -155,27 +200,70 @@ def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, in
     return arr[ok], int(arr.shape[0] - np.count_nonzero(ok))
 
 
-def _valid_people(people: Sequence[Person]) -> tuple[tuple[Person, ...], int]:
-    """Drop people with non-finite positions; a non-finite heading or velocity is zeroed instead."""
-    kept = []
+def _valid_people(people: Sequence[Person]) -> tuple[list[Person], list[int], int]:
+    """The usable people, the index each had in ``people``, and how many were rejected.
+
+    A person without a finite position within range is dropped; a non-finite heading, or a velocity that
+    is not finite or faster than :data:`MAX_PERSON_SPEED`, is zeroed instead (and counted)."""
+    kept: list[Person] = []
+    index: list[int] = []
     bad = 0
-    for p in people:
-        if not (math.isfinite(p.x) and math.isfinite(p.y)):
+    for i, p in enumerate(people):
+        if not isinstance(p, Person):
             bad += 1
             continue
-        if not (math.isfinite(p.theta) and math.isfinite(p.vx) and math.isfinite(p.vy)):
+        x, y = _number(p.x), _number(p.y)
+        if x is None or y is None or abs(x) > MAX_COORDINATE or abs(y) > MAX_COORDINATE:
             bad += 1
+            continue
+        theta, vx, vy = _number(p.theta), _number(p.vx), _number(p.vy)
+        fast = vx is not None and vy is not None and math.hypot(vx, vy) > MAX_PERSON_SPEED
+        if theta is None or vx is None or vy is None or fast:
+            bad += 1
+            moving = not fast and vx is not None and vy is not None
             p = Person(
-                p.x,
-                p.y,
-                p.theta if math.isfinite(p.theta) else 0.0,
-                p.vx if math.isfinite(p.vx) else 0.0,
-                p.vy if math.isfinite(p.vy) else 0.0,
+                x,
+                y,
+                0.0 if theta is None else theta,
+                vx if moving and vx is not None else 0.0,
+                vy if moving and vy is not None else 0.0,
                 p.id,
-                heading_known=p.heading_known and math.isfinite(p.theta),
+                heading_known=bool(p.heading_known) and theta is not None,
             )
         kept.append(p)
-    return tuple(kept), bad
+        index.append(i)
+    return kept, index, bad
+
+
+def _valid_group(g: object, row: dict[int, int]) -> Group | None:
+    """``g`` with its members renumbered through ``row`` (input index -> kept index), or None when it is
+    not a usable group (a lost member, a bad focus or radius)."""
+    if not isinstance(g, Group):
+        return None
+    try:
+        members = tuple(row[int(m)] for m in g.members)
+        cx, cy = (_number(c) for c in g.center)
+    except (KeyError, TypeError, ValueError, OverflowError):
+        return None
+    radius = _number(g.radius)
+    if len(members) < 2 or len(set(members)) != len(members) or cx is None or cy is None or radius is None:
+        return None
+    if radius < 0.0 or radius > MAX_COORDINATE or abs(cx) > MAX_COORDINATE or abs(cy) > MAX_COORDINATE:
+        return None
+    return Group(members, (cx, cy), radius, bool(g.walking), g.id)
+
+
+def _valid_path(result: object) -> bool:
+    """Whether a planner's answer is a result whose path (if any) is finite."""
+    if not isinstance(result, PlanResult):
+        return False
+    path = result.path
+    if path is None:
+        return True
+    if not isinstance(path, TimedPath):
+        return False
+    rows = np.stack([path.t, path.x, path.y, path.theta, path.v, path.omega])
+    return bool(np.isfinite(rows).all() and rows.shape[1] > 0)
 
 
 class Assistant:
@@ -237,34 +325,55 @@ class Assistant:
     # -- the two loops ------------------------------------------------------------------------------
 
     def build_scene(self, obs: Observation) -> tuple[Scene, set[Flag]]:
-        """The checked scene of an observation; rejected inputs are counted and flagged."""
+        """The checked scene of an observation; rejected inputs are counted and flagged.
+
+        Beyond the checks of DESIGN 11, at most ``safety.max_people`` people are kept, the nearest to the
+        chair (``PEOPLE_LIMITED``): the cost of a planning cycle grows with the people, and the farthest
+        ones cannot matter to a short-term plan."""
         flags: set[Flag] = set()
         points, bad_pts = _valid_points(obs.points, 2)
         segments, bad_seg = _valid_points(obs.segments, 4)
-        people, bad_people = _valid_people(obs.people)
         if bad_pts + bad_seg:
             flags.add(Flag.INVALID_POINTS)
             self.rejected["points"] += bad_pts + bad_seg
-        groups = tuple(obs.groups)
+        try:
+            given = list(obs.people)
+        except TypeError:
+            given = []
+            flags.add(Flag.INVALID_PEOPLE)
+            self.rejected["people"] += 1
+        people, index, bad_people = _valid_people(given)
         if bad_people:
             flags.add(Flag.INVALID_PEOPLE)
             self.rejected["people"] += bad_people
-        if len(people) != len(obs.people):
-            # Indices of group members refer to the unfiltered list: drop groups that lost a member.
-            groups = ()
+        limit = self.config.safety.max_people
+        if len(people) > limit:
+            pose = _read_pose(obs.pose)
+            centre = pose[:2] if pose is not None else np.zeros(2)
+            xy = np.array([(q.x, q.y) for q in people])
+            nearest = np.sort(np.argpartition(np.hypot(*(xy - centre).T), limit - 1)[:limit])
+            self.rejected["people_limited"] += len(people) - limit
+            people = [people[i] for i in nearest]
+            index = [index[i] for i in nearest]
+            flags.add(Flag.PEOPLE_LIMITED)
+        # Group members are indices into the observation's people: renumber them into the kept ones, and
+        # drop a group that lost a member or has a bad focus or radius.
+        row = {orig: k for k, orig in enumerate(index)}
         good_groups = []
+        try:
+            groups = list(obs.groups)
+        except TypeError:
+            groups = [None]
         for g in groups:
-            if (
-                all(0 <= i < len(people) for i in g.members)
-                and math.isfinite(g.radius)
-                and all(math.isfinite(c) for c in g.center)
-            ):
-                good_groups.append(g)
-            else:
+            valid = _valid_group(g, row)
+            if valid is None:
                 flags.add(Flag.INVALID_PEOPLE)
                 self.rejected["groups"] += 1
-        social = SocialScene(people, tuple(good_groups), self.config.social)
-        return Scene(points, segments, social, obs.t), flags
+            else:
+                good_groups.append(valid)
+        social = SocialScene(tuple(people), tuple(good_groups), self.config.social)
+        t = _number(obs.t)
+        return Scene(points, segments, social, 0.0 if t is None else t), flags
 
     def plan(self, obs: Observation, scene: Scene | None = None) -> PlanOutput:
         """Update the short-term goal and, with a planner and a policy other than ``none``, the plan."""
@@ -272,14 +381,16 @@ class Assistant:
         if scene is None:
             scene, flags = self.build_scene(obs)
         self._scene = scene
-        pose = np.asarray(obs.pose, dtype=float).reshape(3)
-        reading = read_axes(*obs.joystick, self.config.joystick)
+        pose = _read_pose(obs.pose)
+        t = _number(obs.t)
+        if pose is None or t is None:
+            self._plan_flags = frozenset({Flag.INVALID_POSE if pose is None else Flag.INVALID_TIME})
+            return PlanOutput(math.nan if t is None else t, self.intention.last, None, self._plan_flags, scene)
+        reading = read_axes(*_read_stick(obs.joystick), self.config.joystick)
         phi_star = None if reading.at_rest else float(pose[2] + joystick_direction(reading.jx, reading.jy))
-        if not np.isfinite(pose).all():
-            self._plan_flags = frozenset({Flag.INVALID_POSE})
-            return PlanOutput(obs.t, self.intention.last, None, self._plan_flags, scene)
         presets, bad = _valid_points(obs.preset_goals, 3)
         if bad:
+            flags.add(Flag.INVALID_GOALS)
             self.rejected["preset_goals"] += bad
         fp = self.config.chair.footprint
 
@@ -294,51 +405,79 @@ class Assistant:
             )
 
         estimate = self.intention.update(pose, phi_star, presets, is_free)
-        self._last_plan_t = obs.t
+        self._last_plan_t = t
         result: PlanResult | None = None
         if estimate.goal is None:
             flags.add(Flag.NO_GOAL)
         elif self.planner is not None and self.config.sharing.policy != "none":
-            velocity = obs.velocity if obs.velocity is not None else self._prev
+            velocity = self._measured_velocity(obs, flags)
             # Under the proposed sharing the user keeps at least (1 - alpha_v) of the speed: tell the planner.
             v_op = axes_to_command(reading.jx, reading.jy, self.config.chair)[0]
             keep = 0.0 if self.config.sharing.policy == "uniform" else (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
-            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene, min_speed=keep)
+            request = PlanRequest(t, pose, velocity, estimate.goal, scene, min_speed=keep)
+            answer: object
             try:
-                result = self.planner.plan(request)
+                answer = self.planner.plan(request)
             except Exception as exc:  # the control loop must survive any planner fault
+                answer = exc
+            if isinstance(answer, Exception) or not _valid_path(answer):
+                # A raise, or nonsense (not a PlanResult, a non-finite path): a failed cycle.
                 flags.add(Flag.PLANNER_FAILED)
                 self.rejected["planner_errors"] += 1
-                self.last_planner_error = repr(exc)
+                self.last_planner_error = repr(answer) if isinstance(answer, Exception) else f"bad result {answer!r}"
                 result = None
+            else:
+                assert isinstance(answer, PlanResult)
+                result = answer
             if result is not None and result.path is not None and result.status is not PlanStatus.FAILED:
                 self._path = result.path
-                self._path_stamp = obs.t
+                self._path_stamp = t
             else:
                 if result is not None and result.status is PlanStatus.FAILED:
                     flags.add(Flag.PLANNER_FAILED)
-                if self._path is not None and self._path_safe(self._path, obs.t, scene):
+                if self._path is not None and self._path_safe(self._path, t, scene):
                     flags.add(Flag.KEPT_LAST_PATH)
                 else:
                     flags.add(Flag.NO_PLAN)
                     self._path = None
         self._plan_flags = frozenset(flags)
-        return PlanOutput(obs.t, estimate, result, self._plan_flags, scene)
+        return PlanOutput(t, estimate, result, self._plan_flags, scene)
+
+    def _measured_velocity(self, obs: Observation, flags: set[Flag]) -> tuple[float, float]:
+        """``obs.velocity`` when it is two finite numbers within twice the chair's limits, else the last
+        command (``INVALID_VELOCITY``)."""
+        if obs.velocity is None:
+            return self._prev
+        chair = self.config.chair
+        v, w = _read_stick(obs.velocity)
+        if math.isfinite(v) and math.isfinite(w):
+            if abs(v) <= 2.0 * max(chair.v_max, -chair.v_min) and abs(w) <= 2.0 * chair.omega_max:
+                return v, w
+        flags.add(Flag.INVALID_VELOCITY)
+        self.rejected["velocity"] += 1
+        return self._prev
 
     def control(self, obs: Observation, scene: Scene | None = None) -> AssistOutput:
         """One fast-loop step: the blended, clipped command for ``obs``."""
         cfg = self.config
-        flags: set[Flag] = set(self._plan_flags - {Flag.INVALID_POINTS, Flag.INVALID_PEOPLE})
+        flags: set[Flag] = set(self._plan_flags - {Flag.INVALID_POINTS, Flag.INVALID_PEOPLE, Flag.PEOPLE_LIMITED})
         if scene is None:
             scene, scene_flags = self.build_scene(obs)
             flags |= scene_flags
-        t = float(obs.t)
+        t_read = _number(obs.t)
+        if t_read is None:
+            # No usable clock: no input can be shown fresh, and the braking runs at the nominal period.
+            flags.add(Flag.INVALID_TIME)
+            self.rejected["time"] += 1
+            t = self._last_t + 1.0 / cfg.control_rate_hz if self._last_t is not None else 0.0
+        else:
+            t = t_read
         dt = (t - self._last_t) if self._last_t is not None else 1.0 / cfg.control_rate_hz
         if not math.isfinite(dt) or dt <= 0.0:
             dt = 1.0 / cfg.control_rate_hz
         self._last_t = t
 
-        reading = read_axes(*obs.joystick, cfg.joystick)
+        reading = read_axes(*_read_stick(obs.joystick), cfg.joystick)
         if not reading.valid:
             flags.add(Flag.INVALID_JOYSTICK)
             self.rejected["joystick"] += 1
@@ -347,17 +486,23 @@ class Assistant:
         if reading.at_rest:
             flags.add(Flag.JOYSTICK_AT_REST)
         safety = cfg.safety
-        for stamp, timeout, flag in (
+        for raw_stamp, timeout, flag in (
             (obs.joystick_stamp, safety.joystick_timeout, Flag.STALE_JOYSTICK),
             (obs.scan_stamp, safety.scan_timeout, Flag.STALE_SCAN),
             (obs.pose_stamp, safety.pose_timeout, Flag.STALE_POSE),
         ):
-            if stamp is not None and (not math.isfinite(stamp) or t - stamp > timeout):
+            if raw_stamp is None:
+                continue
+            stamp = _number(raw_stamp)
+            # Older than its timeout, or from further in the future than that (a clock that cannot be
+            # trusted): stale either way.
+            if stamp is None or abs(t - stamp) > timeout:
                 flags.add(flag)
-        pose = np.asarray(obs.pose, dtype=float).reshape(3)
-        if not np.isfinite(pose).all():
+        read_pose = _read_pose(obs.pose)
+        if read_pose is None:
             flags.add(Flag.INVALID_POSE)
             self.rejected["pose"] += 1
+        pose = read_pose if read_pose is not None else np.zeros(3)
 
         v_op, omega_op = axes_to_command(reading.jx, reading.jy, cfg.chair)
         if Flag.STALE_JOYSTICK in flags:
@@ -437,7 +582,9 @@ class Assistant:
     def step(self, obs: Observation) -> AssistOutput:
         """Plan if the planner period has elapsed, then control: the single-threaded loop."""
         scene, flags = self.build_scene(obs)
-        if obs.t - self._last_plan_t >= 1.0 / self.config.planner_rate_hz - 1e-9:
+        t = _number(obs.t)
+        # A clock that went backwards (a restarted source) plans at once rather than waiting for it.
+        if t is not None and (t - self._last_plan_t >= 1.0 / self.config.planner_rate_hz - 1e-9 or t < self._last_plan_t):
             self.plan(obs, scene)
         self._scene = scene
         out = self.control(obs, scene)

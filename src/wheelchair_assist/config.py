@@ -346,15 +346,18 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    """Input timeouts (s) of DESIGN 11: older inputs bring the chair to a stop."""
+    """Input timeouts (s) of DESIGN 11: older inputs (or stamped further ahead than that) bring the chair
+    to a stop. At most ``max_people`` people, the nearest, are kept in a scene."""
 
     joystick_timeout: float = 0.5
     scan_timeout: float = 0.5
     pose_timeout: float = 0.5
     path_timeout: float = 1.0
+    max_people: int = 200
 
     def __post_init__(self) -> None:
         _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout")
+        _positive_int(self, "max_people")
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ radial: deflections below it are rest, and the rest of the range is rescaled to 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 from ..config import ChairConfig, JoystickConfig
@@ -25,14 +26,19 @@ class JoystickReading:
 
 
 def read_axes(jx: float, jy: float, cfg: JoystickConfig) -> JoystickReading:
-    """Check, clip to the unit disc and apply the radial dead zone."""
-    if not (isinstance(jx, int | float) and isinstance(jy, int | float)) or not (
-        math.isfinite(jx) and math.isfinite(jy)
-    ):
+    """Check, clip to the unit disc and apply the radial dead zone. Any real number is an axis value
+    (numpy's ``float32`` of a ROS ``Joy`` message included); booleans, NaN and infinities are invalid."""
+    if not all(isinstance(a, numbers.Real) and not isinstance(a, bool) for a in (jx, jy)):
         return JoystickReading(0.0, 0.0, at_rest=True, valid=False)
+    jx, jy = float(jx), float(jy)
+    if not (math.isfinite(jx) and math.isfinite(jy)):
+        return JoystickReading(0.0, 0.0, at_rest=True, valid=False)
+    big = max(abs(jx), abs(jy))
+    if big > 1.0:  # scaled first, so that the radius of a huge deflection does not overflow
+        jx, jy = jx / big, jy / big
     r = math.hypot(jx, jy)
-    clipped = r > 1.0
-    if clipped:
+    clipped = big > 1.0 or r > 1.0
+    if r > 1.0:
         jx, jy, r = jx / r, jy / r, 1.0
     if r <= cfg.dead_zone:
         return JoystickReading(0.0, 0.0, at_rest=True, clipped=clipped)
