@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wheelchair_assist import Assistant, AssistantConfig, Flag, Observation, Person
+from wheelchair_assist import Assistant, AssistantConfig, Flag, Group, Observation, Person
+from wheelchair_assist.assistant import MAX_COORDINATE, MAX_PERSON_SPEED, STOP_FLAGS
 from wheelchair_assist.geometry import TimedPath, integrate_arc
 from wheelchair_assist.planning import DirectPlanner, PlanRequest, PlanResult, PlanStatus
 from wheelchair_assist.sharing import ALPHA_V_MAX
@@ -179,34 +181,148 @@ def test_raising_planner_does_not_block_control() -> None:
 
 
 nasty = st.floats(allow_nan=True, allow_infinity=True)
+coordinate = st.one_of(st.floats(-30, 30), nasty)
 
 
-@settings(max_examples=200)
-@given(
-    st.lists(st.tuples(nasty, nasty), min_size=1, max_size=12),
-    st.lists(st.tuples(nasty, nasty), max_size=30),
-    st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(-10, 10)),
-    st.sampled_from(["none", "uniform", "proposed", "confidence"]),
-)
-def test_fuzzed_steps_stay_within_limits(
-    sticks: list[tuple[float, float]],
-    points: list[tuple[float, float]],
-    pose: tuple[float, float, float],
-    policy: str,
-) -> None:
-    a = Assistant(CFG.with_policy(policy), DirectPlanner(CHAIR), rng=1)
-    pts = np.array(points, dtype=float).reshape(-1, 2)
+@st.composite
+def configs(draw: st.DrawFn) -> AssistantConfig:
+    """Any valid configuration: limits, dead zone, timeouts, rates, danger mode, policy."""
+    chair = dataclasses.replace(
+        CHAIR,
+        v_max=draw(st.floats(0.1, 3.0)),
+        v_min=draw(st.floats(-1.0, 0.0)),
+        omega_max=draw(st.floats(0.1, 3.0)),
+        a_max=draw(st.floats(0.05, 5.0)),
+        a_brake=draw(st.floats(0.05, 5.0)),
+        alpha_max=draw(st.floats(0.05, 5.0)),
+        alpha_brake=draw(st.floats(0.05, 5.0)),
+        footprint_radius=draw(st.floats(0.1, 1.0)),
+    )
+    rate = draw(st.sampled_from([10.0, 20.0, 50.0]))
+    return dataclasses.replace(
+        CFG,
+        chair=chair,
+        joystick=dataclasses.replace(CFG.joystick, dead_zone=draw(st.floats(0.0, 0.9))),
+        danger=dataclasses.replace(CFG.danger, mode=draw(st.sampled_from(["euclidean", "forward", "user_path"]))),
+        sharing=dataclasses.replace(CFG.sharing, policy=draw(st.sampled_from(["none", "uniform", "proposed",
+                                                                              "confidence"]))),  # fmt: skip
+        safety=dataclasses.replace(CFG.safety, joystick_timeout=draw(st.floats(0.05, 2.0)),
+                                   max_people=draw(st.integers(1, 300))),  # fmt: skip
+        control_rate_hz=rate,
+        planner_rate_hz=draw(st.sampled_from([1.0, 5.0, rate])),
+    )
+
+
+people_lists = st.lists(
+    st.builds(Person, coordinate, coordinate, nasty, st.one_of(st.floats(-3, 3), nasty),
+              st.one_of(st.floats(-3, 3), nasty)),  # fmt: skip
+    max_size=8,
+).map(lambda ps: ps + ps[:2])  # duplicates too
+
+
+@st.composite
+def observations(draw: st.DrawFn, k: int, t: float) -> Observation:
+    """One step's inputs: the stick, the pose, the clock and stamps, a scan, people and groups, each of
+    which may be invalid (NaN, inf, negative, out of range, the wrong shape)."""
+    stick = draw(st.one_of(st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5)), st.tuples(nasty, nasty),
+                           st.just((0.0, 0.0)), st.just((0.0, 0.0, 0.0))))  # fmt: skip
+    pose = draw(st.one_of(st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-4, 4)).map(np.array),
+                          st.tuples(nasty, nasty, nasty).map(np.array), st.just(np.zeros(2))))  # fmt: skip
+    n_beams = draw(st.sampled_from([0, 1, 30, 5000]))
+    ranges = np.full(n_beams, draw(st.one_of(st.floats(-1.0, 8.0), nasty)))
+    ranges[:: max(1, n_beams // 7)] = draw(st.one_of(st.floats(-1.0, 8.0), nasty))
+    angles = np.linspace(-2.0, 2.0, n_beams)
+    points = np.stack([ranges * np.cos(angles), ranges * np.sin(angles)], axis=1) if n_beams else np.zeros((0, 2))
+    people = draw(people_lists)
+    groups = [Group((i, i + 1), (2.0, 0.0), draw(st.one_of(st.floats(-1.0, 2.0), nasty))) for i in range(0, len(people) - 1, 3)]
+    clock = draw(st.sampled_from(["ok", "ok", "ok", "nan", "back"]))
+    time = t if clock == "ok" else (math.nan if clock == "nan" else t - 1.0)
+    stamp = draw(st.one_of(st.none(), st.floats(-2.0, 2.0).map(lambda d: t + d), nasty))
+    return Observation(time, pose, stick, points=points, people=people, groups=groups, scan_stamp=stamp,
+                       velocity=draw(st.one_of(st.none(), st.tuples(nasty, nasty))))  # fmt: skip
+
+
+def _bad_people(people: list[Person]) -> int:
+    bad = 0
+    for p in people:
+        values = (p.x, p.y, p.theta, p.vx, p.vy)
+        in_range = max(abs(p.x), abs(p.y)) <= MAX_COORDINATE and math.hypot(p.vx, p.vy) <= MAX_PERSON_SPEED
+        bad += not (all(math.isfinite(v) for v in values) and in_range)
+    return bad
+
+
+@settings(max_examples=120)
+@given(configs(), st.data())
+def test_fuzzed_steps_stay_within_limits(cfg: AssistantConfig, data: st.DataObject) -> None:
+    """Whatever the inputs and the (valid) configuration: a finite command within the velocity and
+    acceleration limits, zero from rest whenever a stop rule holds (stick at rest included), and every
+    rejected input counted and flagged."""
+    chair = cfg.chair
+    a = Assistant(cfg, DirectPlanner(chair), rng=1)
+    nominal = 1.0 / cfg.control_rate_hz
     prev = (0.0, 0.0)
-    for k, stick in enumerate(sticks):
-        out = a.step(Observation(k * DT, np.array(pose), stick, points=pts))
+    last_t: float | None = None
+    before: dict[str, int] = {}
+    for k in range(data.draw(st.integers(1, 8))):
+        o = data.draw(observations(k, k * nominal))
+        out = a.step(o)
+        # The period the limits apply over: the clock's step, or the nominal one when it is unusable.
+        t = o.t if math.isfinite(o.t) else (last_t + nominal if last_t is not None else 0.0)
+        dt = t - last_t if last_t is not None and t > last_t else nominal
+        last_t = t
         assert math.isfinite(out.v) and math.isfinite(out.omega)
-        assert CHAIR.v_min <= out.v <= CHAIR.v_max
-        assert abs(out.omega) <= CHAIR.omega_max
-        assert abs(out.v - prev[0]) <= max(CHAIR.a_max, CHAIR.a_brake) * DT + 1e-9
-        assert abs(out.omega - prev[1]) <= max(CHAIR.alpha_max, CHAIR.alpha_brake) * DT + 1e-9
+        assert chair.v_min <= out.v <= chair.v_max
+        assert abs(out.omega) <= chair.omega_max
+        assert abs(out.v - prev[0]) <= max(chair.a_max, chair.a_brake) * dt + 1e-9
+        assert abs(out.omega - prev[1]) <= max(chair.alpha_max, chair.alpha_brake) * dt + 1e-9
         assert 0.0 <= out.alpha_v <= 1.0 and 0.0 <= out.alpha_omega <= 1.0
-        if not all(math.isfinite(x) for x in stick):
-            assert Flag.INVALID_JOYSTICK in out.flags
         if prev == (0.0, 0.0) and out.stop_reason is not None:
             assert (out.v, out.omega) == (0.0, 0.0)
+        if out.stop_reason is not None:
+            assert out.stop_reason in STOP_FLAGS and out.stop_reason in out.flags
+        # Every rejected input is reported: the flag, and the count grown by the number rejected.
+        got = {key: out.rejected.get(key, 0) - before.get(key, 0) for key in ("joystick", "pose", "points", "people", "time")}
+        stick = o.joystick
+        if len(stick) != 2 or not all(math.isfinite(x) for x in stick):
+            assert Flag.INVALID_JOYSTICK in out.flags and got["joystick"] == 1
+        if np.size(o.pose) != 3 or not np.isfinite(o.pose).all():
+            assert out.stop_reason is Flag.INVALID_TIME or Flag.INVALID_POSE in out.flags
+            assert got["pose"] == 1 or out.stop_reason is Flag.INVALID_TIME
+        if not math.isfinite(o.t):
+            assert out.stop_reason is Flag.INVALID_TIME and got["time"] == 1
+        assert o.points is not None
+        with np.errstate(invalid="ignore"):
+            bad_points = int(np.count_nonzero(~(np.abs(o.points) <= MAX_COORDINATE).all(axis=1)))
+        assert got["points"] == bad_points and (Flag.INVALID_POINTS in out.flags) == (bad_points > 0)
+        bad = _bad_people(list(o.people))
+        assert got["people"] == bad and (bad == 0 or Flag.INVALID_PEOPLE in out.flags)
+        before = dict(out.rejected)
         prev = (out.v, out.omega)
+
+
+@settings(max_examples=15)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0, 50, 3000]), st.sampled_from([1, 20000]))
+def test_fuzzed_crowds_and_huge_scans_with_riskrrt(seed: int, n_people: int, n_points: int) -> None:
+    """Thousands of people (duplicates, NaN velocities) and huge scans with the real planner: the command
+    stays finite and within the limits, the crowd is cut to the nearest ``max_people``."""
+    from wheelchair_assist.planning import make_planner
+
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(-15, 15, (n_people, 2))
+    vel = rng.normal(0.0, 1.0, (n_people, 2))
+    vel[::7] = np.nan
+    people = [Person(float(x), float(y), 0.0, float(vx), float(vy)) for (x, y), (vx, vy) in zip(xy, vel, strict=True)]
+    people += people[:10]
+    points = rng.uniform(-8, 8, (n_points, 2))
+    points[::11] = np.inf
+    a = Assistant(CFG, make_planner("riskrrt", CFG), rng=seed)
+    prev = 0.0
+    for k in range(6):
+        out = a.step(Observation(k * DT, np.zeros(3), (0.3, 0.9), points=points, people=people))
+        assert math.isfinite(out.v) and math.isfinite(out.omega)
+        assert CHAIR.v_min <= out.v <= CHAIR.v_max and abs(out.omega) <= CHAIR.omega_max
+        assert abs(out.v - prev) <= max(CHAIR.a_max, CHAIR.a_brake) * DT + 1e-9
+        prev = out.v
+        assert len(a.scene.social.people) == min(len(people), CFG.safety.max_people)
+        if len(people) > CFG.safety.max_people:
+            assert Flag.PEOPLE_LIMITED in out.flags

@@ -72,11 +72,14 @@ def _choice(obj: object, name: str, allowed: tuple[str, ...]) -> None:
         raise ConfigError(f"{name} must be one of {', '.join(allowed)}; got {value!r}{extra}", name)
 
 
-def _positive_int(obj: object, *names: str) -> None:
+def _positive_int(obj: object, *names: str, at_most: int | None = None) -> None:
     for name in names:
         value = getattr(obj, name)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ConfigError(f"{name} must be a whole number >= 1, got {value!r}", name)
+        # Counts size arrays: an absurd one would exhaust the memory when used, far from the file.
+        if at_most is not None and value > at_most:
+            raise ConfigError(f"{name} must be at most {at_most}, got {value!r}", name)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -142,7 +145,7 @@ class SocialConfig:
     def __post_init__(self) -> None:
         _positive(self, "sigma_front", "sigma_rear", "sigma_side", "stride")
         _unit_interval(self, "tau_s", open_low=True, open_high=True)
-        _positive_int(self, "contour_points")
+        _positive_int(self, "contour_points", at_most=10_000)
         if self.contour_points < 8:
             raise ConfigError(f"contour_points must be >= 8, got {self.contour_points}", "contour_points")
 
@@ -188,7 +191,7 @@ class IntentionConfig:
 
     def __post_init__(self) -> None:
         _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max", "reject_angle")
-        _positive_int(self, "goal_tries")
+        _positive_int(self, "goal_tries", at_most=10_000)
         if self.r_min >= self.r_max:
             raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")
         if self.phi_r > math.pi:
@@ -329,7 +332,8 @@ class PlannerConfig:
             "social_margin",
             "obstacle_margin",
         )
-        _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "keep_nodes", "batch")
+        _positive_int(self, "n_v", "n_omega", at_most=101)
+        _positive_int(self, "depth", "node_budget", "max_nodes", "keep_nodes", "batch", at_most=1_000_000)
         if isinstance(self.connect_steps, bool) or not isinstance(self.connect_steps, int) or self.connect_steps < 0:
             raise ConfigError(f"connect_steps must be a whole number >= 0, got {self.connect_steps!r}", "connect_steps")
         _unit_interval(self, "goal_bias")
@@ -338,6 +342,11 @@ class PlannerConfig:
             _positive(self, "time_cap_s")
         if _finite(self, "v_min") > 0.0:
             raise ConfigError(f"v_min must be <= 0, got {self.v_min}", "v_min")
+        if (self.grid_size / self.grid_resolution) ** 2 > 1.0e8:
+            raise ConfigError(
+                f"grid_size / grid_resolution gives {(self.grid_size / self.grid_resolution) ** 2:.3g} cells, at most 1e8",
+                "grid_resolution",
+            )
         if self.n_omega >= 2 and self.n_omega % 2 == 0:
             raise ConfigError(
                 f"n_omega must be odd so that the control grid holds omega = 0, got {self.n_omega}", "n_omega"
@@ -357,7 +366,7 @@ class SafetyConfig:
 
     def __post_init__(self) -> None:
         _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout")
-        _positive_int(self, "max_people")
+        _positive_int(self, "max_people", at_most=100_000)
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,13 @@ def _floats(fields: list[str], p: Path, lineno: int) -> FloatArray:
         raise DataFormatError(f"{p}:{lineno}: expected numbers, got {' '.join(fields[:6])}...") from None
 
 
+def _count(value: float, p: Path, lineno: int, what: str) -> int:
+    """A count written as a number on a log line: a whole number >= 0."""
+    if not (math.isfinite(value) and value >= 0 and float(value).is_integer()):
+        raise DataFormatError(f"{p}:{lineno}: the {what} count must be a whole number >= 0, got {value!r}")
+    return int(value)
+
+
 def read_carmen(
     path: str | Path,
     *,
@@ -87,13 +94,15 @@ def read_carmen(
             start, inc, rmax = -fov / 2.0, fov / n, no_return_range
         else:  # ROBOTLASER1
             head = _floats(fields[2:9], p, lineno)
+            if head.size < 7 or not np.isfinite(head).all():
+                raise DataFormatError(f"{p}:{lineno}: ROBOTLASER1 needs 7 finite header values after its laser type")
             start, fov, inc, rmax = float(head[0]), float(head[1]), float(head[2]), float(head[3])
-            n = int(head[6])
+            n = _count(head[6], p, lineno, "reading")
             rest = fields[9:]
-            if len(rest) < n + 1:
+            if n < 1 or len(rest) < n + 1:
                 raise DataFormatError(f"{p}:{lineno}: ROBOTLASER1 says {n} readings but the line is shorter")
             ranges = _floats(rest[:n], p, lineno)
-            n_rem = int(float(rest[n]))
+            n_rem = _count(_floats(rest[n : n + 1], p, lineno)[0], p, lineno, "remission")
             tail = _floats(rest[n + 1 + n_rem : n + 1 + n_rem + 12], p, lineno)
             if tail.size < 12:
                 raise DataFormatError(f"{p}:{lineno}: ROBOTLASER1 line ends before its poses and timestamp")
@@ -133,6 +142,8 @@ def _json_objects(text: str, p: Path) -> list[dict[str, Any]]:
         except json.JSONDecodeError as exc:
             line = text.count("\n", 0, exc.pos) + 1
             raise DataFormatError(f"{p}:{line}: not valid JSON: {exc.msg}") from None
+        except RecursionError:
+            raise DataFormatError(f"{p}: scan {len(out)}: JSON nested too deeply") from None
         if not isinstance(obj, dict):
             raise DataFormatError(f"{p}: scan {len(out)} is not a JSON object")
         out.append(obj)
@@ -142,7 +153,7 @@ def _pose_or_nan(obj: dict[str, Any], key: str) -> FloatArray:
     v = obj.get(key)
     if not isinstance(v, list) or len(v) != 3:
         return np.full(3, np.nan)
-    return np.array([np.nan if x is None else float(x) for x in v])
+    return np.array([np.nan if x is None else float(x) for x in v], dtype=float)
 
 
 def read_csm_log(path: str | Path) -> list[RawScan]:
@@ -154,35 +165,49 @@ def read_csm_log(path: str | Path) -> list[RawScan]:
     scans = []
     for k, o in enumerate(objs):
         try:
-            nrays = int(o["nrays"])
-            theta = np.array(o["theta"], dtype=float)
-            readings = np.array([np.nan if r is None else float(r) for r in o["readings"]])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise DataFormatError(f"{p}: scan {k}: missing or bad nrays/theta/readings ({exc})") from None
-        if theta.size != nrays or readings.size != nrays:
-            raise DataFormatError(
-                f"{p}: scan {k}: nrays is {nrays} but theta has {theta.size} and readings {readings.size} values"
-            )
-        valid = np.array(o.get("valid", [1] * nrays), dtype=float)
-        if valid.size == nrays:
-            readings[valid == 0] = np.nan
-        ts = o.get("timestamp", [k, 0])
-        stamp = float(ts[0]) + float(ts[1]) * 1e-6 if isinstance(ts, list) and len(ts) == 2 else float(k)
-        inc = float(np.median(np.diff(theta))) if nrays > 1 else 0.0
-        scans.append(
-            RawScan(
-                ranges=readings,
-                angle_min=float(theta[0]),
-                angle_increment=inc,
-                range_min=float(o.get("min_reading", 0.0) or 0.0),
-                range_max=float(o.get("max_reading", np.inf) or np.inf),
-                stamp=stamp,
-                frame_id="csm",
-                angles=theta,
-                pose=_pose_or_nan(o, "true_pose"),
-                odometry=_pose_or_nan(o, "odometry"),
-            )
-        )
+            scans.append(_csm_scan(o, k))
+        except (KeyError, TypeError, ValueError, OverflowError, IndexError) as exc:
+            # Wrong types or shapes anywhere in the object: one error naming the scan.
+            raise DataFormatError(f"{p}: scan {k}: {_csm_problem(exc)}") from None
+    return scans
+
+
+def _csm_problem(exc: Exception) -> str:
+    if isinstance(exc, _CsmError):
+        return str(exc)
+    if isinstance(exc, KeyError):
+        return f"missing key {exc}"
+    return f"a field has the wrong type or shape ({type(exc).__name__}: {str(exc)[:120]})"
+
+
+class _CsmError(ValueError):
+    """A csm scan object is inconsistent (the message says how)."""
+
+
+def _csm_scan(o: dict[str, Any], k: int) -> RawScan:
+    nrays = int(o["nrays"])
+    theta = np.array(o["theta"], dtype=float).reshape(-1)
+    readings = np.array([np.nan if r is None else float(r) for r in o["readings"]]).reshape(-1)
+    if nrays < 1 or theta.size != nrays or readings.size != nrays:
+        raise _CsmError(f"nrays is {nrays} but theta has {theta.size} and readings {readings.size} values")
+    valid = np.array(o.get("valid", [1] * nrays), dtype=float).reshape(-1)
+    if valid.size == nrays:
+        readings[valid == 0] = np.nan
+    ts = o.get("timestamp", [k, 0])
+    stamp = float(ts[0]) + float(ts[1]) * 1e-6 if isinstance(ts, list) and len(ts) == 2 else float(k)
+    inc = float(np.median(np.diff(theta))) if nrays > 1 else 0.0
+    return RawScan(
+        ranges=readings,
+        angle_min=float(theta[0]),
+        angle_increment=inc,
+        range_min=float(o.get("min_reading", 0.0) or 0.0),
+        range_max=float(o.get("max_reading", np.inf) or np.inf),
+        stamp=stamp,
+        frame_id="csm",
+        angles=theta,
+        pose=_pose_or_nan(o, "true_pose"),
+        odometry=_pose_or_nan(o, "odometry"),
+    )
     return scans
 
 

@@ -19,6 +19,11 @@ class DataFormatError(ValueError):
     """A data file is not in the expected format; the message names the file and the line."""
 
 
+#: Largest person id and coordinate or frame number (m, frames) a trajectory file may hold.
+_MAX_ID = 2**53
+_MAX_VALUE = 1.0e9
+
+
 @dataclass(frozen=True, eq=False)
 class Track:
     """One person's samples: times ``t`` (s, increasing) and positions ``xy (K, 2)`` (m)."""
@@ -110,9 +115,11 @@ def read_trajectories(path: str | Path, frame_period: float = 0.04) -> Trajector
         try:
             frame, pid, x, y = float(fields[0]), float(fields[1]), float(fields[2]), float(fields[3])
         except ValueError:
-            raise DataFormatError(f"{p}:{lineno}: expected numbers in 'frame ped_id x y', got {line!r}") from None
+            raise DataFormatError(f"{p}:{lineno}: expected numbers in 'frame ped_id x y', got {line[:80]!r}") from None
         if not all(np.isfinite([frame, pid, x, y])) or not pid.is_integer():
-            raise DataFormatError(f"{p}:{lineno}: non-finite value or non-integer id in {line!r}")
+            raise DataFormatError(f"{p}:{lineno}: non-finite value or non-integer id in {line[:80]!r}")
+        if abs(pid) > _MAX_ID or max(abs(frame), abs(x), abs(y)) > _MAX_VALUE:
+            raise DataFormatError(f"{p}:{lineno}: a value is out of range (|id| > {_MAX_ID} or > {_MAX_VALUE:g}) in {line[:80]!r}")
         rows.append((frame, int(pid), x, y))
     if not rows:
         raise DataFormatError(f"{p}: no trajectory rows")
@@ -143,8 +150,10 @@ def read_groups(path: str | Path) -> list[tuple[int, ...]]:
             continue
         try:
             ids = tuple(int(float(f)) for f in fields)
-        except ValueError:
-            raise DataFormatError(f"{p}:{lineno}: expected person ids, got {line!r}") from None
+        except (ValueError, OverflowError):  # not numbers, NaN or infinite
+            raise DataFormatError(f"{p}:{lineno}: expected person ids, got {line[:80]!r}") from None
+        if any(abs(i) > _MAX_ID for i in ids):
+            raise DataFormatError(f"{p}:{lineno}: a person id is out of range (|id| > {_MAX_ID}) in {line[:80]!r}")
         groups.append(ids)
     return groups
 

@@ -6,10 +6,16 @@ They are read from a scenario file's ``laser``, ``social_force``, ``user`` and `
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 
 from ..config import ConfigError
+from ..control import IMPAIRMENTS
+
+
+#: Longest trial (s): ten days of simulated time.
+MAX_TIMEOUT = 864_000.0
 
 
 def _check_positive(obj: object, *names: str) -> None:
@@ -55,8 +61,8 @@ class LaserConfig:
     def __post_init__(self) -> None:
         _check_positive(self, "fov_deg", "max_range", "min_range", "rate_hz", "leg_radius", "leg_spacing")
         _check_non_negative(self, "noise_sigma")
-        if isinstance(self.beams, bool) or not isinstance(self.beams, int) or self.beams < 2:
-            raise ConfigError(f"beams must be a whole number >= 2, got {self.beams!r}", "beams")
+        if isinstance(self.beams, bool) or not isinstance(self.beams, int) or not 2 <= self.beams <= 100_000:
+            raise ConfigError(f"beams must be a whole number in [2, 100000], got {self.beams!r}", "beams")
         if self.fov_deg > 360.0:
             raise ConfigError(f"fov_deg must be at most 360, got {self.fov_deg}", "fov_deg")
         if self.min_range >= self.max_range:
@@ -146,6 +152,14 @@ class UserConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.impairment, str) or not self.impairment.strip():
             raise ConfigError(f"impairment must be a name, got {self.impairment!r}", "impairment")
+        for name in (n.strip() for n in self.impairment.split("+") if n.strip()):
+            if name not in IMPAIRMENTS:
+                hint = difflib.get_close_matches(name, list(IMPAIRMENTS), n=1)
+                extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+                raise ConfigError(
+                    f"impairment {name!r} is unknown{extra}; known: {', '.join(IMPAIRMENTS)} (joined with +)",
+                    "impairment",
+                )
         if not math.isfinite(self.omega_th):
             raise ConfigError(f"omega_th must be finite, got {self.omega_th}", "omega_th")
         _check_range(self, "speed")
@@ -181,6 +195,8 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         _check_positive(self, "timeout", "contact_release", "encroachment_release", "perception_range")
+        if self.timeout > MAX_TIMEOUT:
+            raise ConfigError(f"timeout must be at most {MAX_TIMEOUT:g} s, got {self.timeout!r}", "timeout")
         _check_non_negative(self, "moving_threshold")
 
 

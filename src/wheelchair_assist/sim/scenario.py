@@ -29,10 +29,17 @@ from .people import GroupPlan, PersonPlan, ReplayTracks
 from .walls import Walls, polyline_segments
 
 DATA_ENV = "WHEELCHAIR_ASSIST_DATA"
+#: Largest coordinate (m) of a scenario: a world of 20 km across is beyond any wheelchair scene, and
+#: farther values would overflow the simulator's arithmetic.
+MAX_WORLD = 1.0e4
+#: Most cells x segments the simulator's wall index may hold (booleans at build time).
+MAX_WALL_INDEX = 50_000_000
 
 
 def _finite_all(values: object) -> bool:
-    return bool(np.isfinite(np.asarray(values, dtype=float)).all())
+    """Finite numbers within :data:`MAX_WORLD` (the checks below name the key)."""
+    arr = np.asarray(values, dtype=float)
+    return bool(np.isfinite(arr).all() and (np.abs(arr) <= MAX_WORLD).all())
 
 
 # --------------------------------------------------------------------------------------------------
@@ -51,7 +58,7 @@ class WallSpec:
         if len(self.points) < 2:
             raise ConfigError(f"points must list two or more [x, y] vertices, got {len(self.points)}", "points")
         if not _finite_all(self.points):
-            raise ConfigError("points must be finite numbers (m)", "points")
+            raise ConfigError("points must be finite numbers within +/-1e4 m", "points")
 
 
 @dataclass(frozen=True)
@@ -65,7 +72,7 @@ class ObstacleSpec:
         if len(self.points) < 3:
             raise ConfigError(f"points must list three or more [x, y] vertices, got {len(self.points)}", "points")
         if not _finite_all(self.points):
-            raise ConfigError("points must be finite numbers (m)", "points")
+            raise ConfigError("points must be finite numbers within +/-1e4 m", "points")
 
 
 @dataclass(frozen=True)
@@ -92,10 +99,10 @@ class PersonSpec:
         if self.pose is None and self.route is None:
             raise ConfigError("a person needs a pose [x, y, theta] (standing) or a route [[x, y], ...]", "pose")
         if self.pose is not None and not _finite_all(self.pose):
-            raise ConfigError("pose must be finite numbers [x (m), y (m), theta (rad)]", "pose")
+            raise ConfigError("pose must be finite numbers within +/-1e4 [x (m), y (m), theta (rad)]", "pose")
         if self.route is not None:
             if len(self.route) < 1 or not _finite_all(self.route):
-                raise ConfigError("route must list one or more finite [x, y] waypoints", "route")
+                raise ConfigError("route must list one or more finite [x, y] waypoints within +/-1e4 m", "route")
             if not (math.isfinite(self.speed) and self.speed > 0.0):
                 raise ConfigError(f"speed must be > 0 m/s, got {self.speed}", "speed")
         if not 0.0 <= self.speed_jitter < 1.0:
@@ -118,7 +125,7 @@ class GroupSpec:
         if len(set(self.members)) != len(self.members):
             raise ConfigError(f"members lists a person twice: {list(self.members)}", "members")
         if self.focus is not None and not _finite_all(self.focus):
-            raise ConfigError("focus must be finite [x, y] (m)", "focus")
+            raise ConfigError("focus must be finite [x, y] within +/-1e4 m", "focus")
 
 
 @dataclass(frozen=True)
@@ -148,8 +155,12 @@ class ReplaySpec:
         if not (math.isfinite(self.frame_period) and self.frame_period > 0.0):
             raise ConfigError(f"frame_period must be > 0 s, got {self.frame_period}", "frame_period")
         if not _finite_all([self.start, self.rotate_deg, *self.shift]):
-            raise ConfigError("start, rotate_deg and shift must be finite", "start")
-        if self.region is not None and not (self.region[0] < self.region[2] and self.region[1] < self.region[3]):
+            raise ConfigError("start, rotate_deg and shift must be finite, within +/-1e4", "start")
+        if not (isinstance(self.id_offset, int) and 0 <= self.id_offset <= 2**40):
+            raise ConfigError(f"id_offset must be a whole number in [0, 2^40], got {self.id_offset!r}", "id_offset")
+        if self.region is not None and not (
+            _finite_all(self.region) and self.region[0] < self.region[2] and self.region[1] < self.region[3]
+        ):
             raise ConfigError(f"region must be [xmin, ymin, xmax, ymax] with min < max, got {self.region}", "region")
 
 
@@ -166,8 +177,8 @@ class GoalSpec:
         if (self.pose is None) == (self.meeting_point is None):
             raise ConfigError("a goal needs exactly one of pose [x, y, theta] or meeting_point (a group id)", "pose")
         if self.pose is not None and not _finite_all(self.pose):
-            raise ConfigError("pose must be finite [x, y, theta]", "pose")
-        if not (math.isfinite(self.standoff) and self.standoff >= 0.0):
+            raise ConfigError("pose must be finite [x, y, theta] within +/-1e4", "pose")
+        if not (math.isfinite(self.standoff) and 0.0 <= self.standoff <= MAX_WORLD):
             raise ConfigError(f"standoff must be >= 0 m, got {self.standoff}", "standoff")
 
 
@@ -184,12 +195,12 @@ class ChairSpec:
 
     def __post_init__(self) -> None:
         if self.start is None or not _finite_all(self.start):
-            raise ConfigError("start is required: the chair's pose [x (m), y (m), theta (rad)]", "start")
+            raise ConfigError("start is required: the chair's pose [x (m), y (m), theta (rad)] within +/-1e4", "start")
         if len(self.route) < 1 and self.goal is None:
             raise ConfigError("route must list one or more [x, y] waypoints (or give a goal)", "route")
         if self.route and not _finite_all(self.route):
-            raise ConfigError("route must be finite [x, y] waypoints", "route")
-        if not (math.isfinite(self.goal_tolerance) and self.goal_tolerance > 0.0):
+            raise ConfigError("route must be finite [x, y] waypoints within +/-1e4 m", "route")
+        if not (math.isfinite(self.goal_tolerance) and 0.0 < self.goal_tolerance <= MAX_WORLD):
             raise ConfigError(f"goal_tolerance must be > 0 m, got {self.goal_tolerance}", "goal_tolerance")
 
 
@@ -330,7 +341,10 @@ def _replay_tracks(
         rec = read_trajectories(path, spec.frame_period)
     except DataFormatError as exc:
         raise ConfigError(f"{source}: replay.file: {exc}", "replay.file") from None
-    times: FloatArray = spec.start + dt * np.arange(steps + 1, dtype=float)
+    # Rows only up to just past the recording's end: later steps reuse the last row (everyone absent), so a
+    # long timeout costs no memory.
+    rows = min(steps, max(0, math.ceil((rec.span[1] - spec.start) / dt) + 1))
+    times: FloatArray = spec.start + dt * np.arange(rows + 1, dtype=float)
     th = math.radians(spec.rotate_deg)
     rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     shift = np.asarray(spec.shift, dtype=float)
@@ -353,7 +367,7 @@ def _replay_tracks(
         xys.append(xy)
         vels.append(vel)
     if not ids:
-        return ReplayTracks.empty(steps + 1), []
+        return ReplayTracks.empty(rows + 1), []
     tracks = ReplayTracks(np.array(ids, dtype=np.int64), np.stack(xys, axis=1), np.stack(vels, axis=1))
     groups: list[tuple[int, ...]] = []
     if spec.groups_file is not None:
@@ -376,6 +390,24 @@ def _goal_pose(goal: GoalSpec, scene: SocialScene, group_rows: dict[int, int]) -
     out[0] += goal.standoff * -math.cos(mp[2])
     out[1] += goal.standoff * -math.sin(mp[2])
     return out
+
+
+def _check_wall_index(walls: Walls, spec: ScenarioSpec, source: str) -> None:
+    """The simulator indexes the walls on a grid of ``social_force.cell_size``: refuse a world whose
+    index would not fit in memory, here, rather than when the simulator starts."""
+    if len(walls) == 0:
+        return
+    x0, y0, x1, y1 = walls.bounds
+    cell = spec.social_force.cell_size
+    margin = 2.0 * (max(spec.social_force.wall_cutoff, 3.0) + cell)
+    cells = (math.ceil((x1 - x0 + margin) / cell) + 1) * (math.ceil((y1 - y0 + margin) / cell) + 1)
+    if cells * len(walls) > MAX_WALL_INDEX:
+        raise ConfigError(
+            f"{source}: world: the walls span {x1 - x0:.0f} x {y1 - y0:.0f} m in {len(walls)} segments, "
+            f"{cells} cells of social_force.cell_size = {cell:g} m: more than the wall index holds "
+            f"({MAX_WALL_INDEX:.0e} cells x segments); use a larger cell_size or fewer segments",
+            "social_force.cell_size",
+        )
 
 
 def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) -> World:
@@ -402,6 +434,7 @@ def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) 
         np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64),
         tuple(names),
     )
+    _check_wall_index(walls, spec, src)
     # People: standing members of a group with a focus turn to face it.
     faces: dict[int, tuple[float, float]] = {}
     for g in spec.groups:
