@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
@@ -23,6 +24,20 @@ import yaml
 from .geometry import Footprint
 
 T = TypeVar("T")
+
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = 60
+_REPR.maxother = 60
+_REPR.maxlevel = 3
+_REPR.maxlist = 4
+_REPR.maxdict = 4
+
+
+def shown(value: object) -> str:
+    """A short ``repr`` of a value read from a file, for messages: bounded in length and depth, so that a
+    huge or alias-expanded YAML value cannot make an error message cost seconds or megabytes."""
+    return _REPR.repr(value)
 
 
 class ConfigError(ValueError):
@@ -344,7 +359,8 @@ class PlannerConfig:
             raise ConfigError(f"v_min must be <= 0, got {self.v_min}", "v_min")
         if (self.grid_size / self.grid_resolution) ** 2 > 1.0e8:
             raise ConfigError(
-                f"grid_size / grid_resolution gives {(self.grid_size / self.grid_resolution) ** 2:.3g} cells, at most 1e8",
+                f"grid_resolution ({self.grid_resolution:g} m) with grid_size ({self.grid_size:g} m) gives "
+                f"{(self.grid_size / self.grid_resolution) ** 2:.3g} cells, at most 1e8",
                 "grid_resolution",
             )
         if self.n_omega >= 2 and self.n_omega % 2 == 0:
@@ -430,17 +446,17 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
                 return _convert(value, arg, key)
             except ConfigError as exc:
                 errors.append(exc)
-        raise ConfigError(f"expected {_type_name(tp)}, got {value!r}", key)
+        raise ConfigError(f"expected {_type_name(tp)}, got {shown(value)}", key)
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:
-            hint = difflib.get_close_matches(str(value), [str(a) for a in allowed], n=1)
+            hint = difflib.get_close_matches(value if isinstance(value, str) else shown(value), [str(a) for a in allowed], n=1)
             extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise ConfigError(f"expected one of {', '.join(map(repr, allowed))}, got {value!r}{extra}", key)
+            raise ConfigError(f"expected one of {', '.join(map(repr, allowed))}, got {shown(value)}{extra}", key)
         return value
     if origin is tuple:
         if not isinstance(value, list | tuple):
-            raise ConfigError(f"expected a list, got {value!r}", key)
+            raise ConfigError(f"expected a list, got {shown(value)}", key)
         args = get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
@@ -453,21 +469,21 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
         return _from_mapping(tp, value, key)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"expected a number, got {value!r}", key)
+            raise ConfigError(f"expected a number, got {shown(value)}", key)
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
                 return int(value)
-            raise ConfigError(f"expected a whole number, got {value!r}", key)
+            raise ConfigError(f"expected a whole number, got {shown(value)}", key)
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"expected true or false, got {value!r}", key)
+            raise ConfigError(f"expected true or false, got {shown(value)}", key)
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"expected a string, got {value!r}", key)
+            raise ConfigError(f"expected a string, got {shown(value)}", key)
         return value
     if tp is Any:
         return value
@@ -490,7 +506,7 @@ def _from_mapping(cls: type[T], data: Any, where: str) -> T:
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
         if not isinstance(key, str) or key not in fields:
-            raise unknown_key_error(str(key), list(fields), where)
+            raise unknown_key_error(key if isinstance(key, str) else shown(key), list(fields), where)
         kwargs[key] = _convert(value, hints[key], f"{where}.{key}" if where else key)
     try:
         return cls(**kwargs)
@@ -569,6 +585,7 @@ __all__ = [
     "from_mapping",
     "load_config",
     "read_yaml",
+    "shown",
     "to_mapping",
     "unknown_key_error",
 ]

@@ -125,11 +125,12 @@ def _junk(data: bytes, rng: np.random.Generator) -> bytes:
 
 
 def _alias_bomb(data: bytes, rng: np.random.Generator) -> bytes:
-    """A YAML "billion laughs": nine levels of ten aliases each, in front of the real content's keys."""
-    lines = [b"a0: &a0 [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]"]
-    for k in range(1, 9):
-        lines.append(b"a%d: &a%d [" % (k, k) + b", ".join(b"*a%d" % (k - 1) for _ in range(10)) + b"]")
-    return b"\n".join(lines) + b"\n" + data
+    """A YAML "billion laughs" where a number was: eight levels of ten aliases each (10^7 pairs when
+    expanded, a few hundred bytes as text)."""
+    levels = [b"&a0 [1.0, 2.0]"]
+    for k in range(1, 8):
+        levels.append(b"&a%d [" % k + b", ".join(b"*a%d" % (k - 1) for _ in range(10)) + b"]")
+    return _replace_number(data, rng, (b"[" + b", ".join(levels) + b"]",))
 
 
 TEXT_MUTATIONS: dict[str, Callable[[bytes, np.random.Generator], bytes]] = {

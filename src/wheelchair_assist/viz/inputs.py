@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ChairConfig, ConfigError, JoystickConfig, read_yaml
+from ..config import ChairConfig, ConfigError, JoystickConfig, read_yaml, shown
 from ..control import JoystickFilter, axes_to_command, read_axes
 from ..geometry import FloatArray
 from ..sim import UserCommand, axes_for_command, build_impairment
@@ -308,7 +308,7 @@ class JoystickScript:
 
 def _number(value: object, where: str, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{where}: {key}: expected a number, got {value!r}", key)
+        raise ConfigError(f"{where}: {key}: expected a number, got {shown(value)}", key)
     return float(value)
 
 
@@ -322,21 +322,22 @@ def _yaml_script(path: Path) -> JoystickScript:
         if key not in allowed:
             import difflib
 
-            hint = difflib.get_close_matches(str(key), allowed, n=1)
+            hint = difflib.get_close_matches(key if isinstance(key, str) else "", allowed, n=1)
             extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise ConfigError(f"{where}: {key}: unknown key{extra}; known: {', '.join(allowed)}", str(key))
+            name = key if isinstance(key, str) else shown(key)
+            raise ConfigError(f"{where}: {name}: unknown key{extra}; known: {', '.join(allowed)}", name)
     points = data.get("points")
     if not isinstance(points, list) or not points:
         raise ConfigError(f"{where}: points: required, a list of [t, jx, jy]", "points")
     rows = []
     for i, p in enumerate(points):
         if not isinstance(p, list) or len(p) != 3:
-            raise ConfigError(f"{where}: points[{i}]: expected [t, jx, jy], got {p!r}", f"points[{i}]")
+            raise ConfigError(f"{where}: points[{i}]: expected [t, jx, jy], got {shown(p)}", f"points[{i}]")
         rows.append([_number(v, where, f"points[{i}]") for v in p])
     actions = []
     for i, k in enumerate(data.get("keys") or []):
         if not isinstance(k, list) or len(k) != 2:
-            raise ConfigError(f"{where}: keys[{i}]: expected [t, key], got {k!r}", f"keys[{i}]")
+            raise ConfigError(f"{where}: keys[{i}]: expected [t, key], got {shown(k)}", f"keys[{i}]")
         t = _number(k[0], where, f"keys[{i}]")
         action = key_action(str(k[1]), t)
         if action is None:
