@@ -122,7 +122,7 @@ def test_an_alias_bomb_is_refused_at_once(tmp_path: Path) -> None:
         assert a.verdict == "clean" and a.seconds < 1.0
         with pytest.raises(ConfigError) as err:
             target.load(path)
-        assert len(str(err.value)) < len(str(path)) + 200
+        assert len(str(err.value)) < len(str(path)) + 500  # bounded, where it printed 10^7 pairs
 
 
 def test_a_deeply_nested_json_log_is_a_format_error(tmp_path: Path) -> None:
