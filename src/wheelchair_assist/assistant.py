@@ -56,6 +56,7 @@ class Flag(enum.Enum):
     INVALID_VELOCITY = "invalid_velocity"
     PEOPLE_LIMITED = "people_limited"
     INVALID_GOALS = "invalid_goals"
+    POSE_JUMP = "pose_jump"
 
 
 STOP_FLAGS = frozenset(
@@ -291,6 +292,7 @@ class Assistant:
         self._last_plan_t = -math.inf
         self._prev = (0.0, 0.0)
         self._ref = (0.0, 0.0)
+        self._last_pose: FloatArray | None = None
         self._scene = Scene()
         self._plan_flags: frozenset[Flag] = frozenset()
         self.rejected: Counter[str] = Counter()
@@ -310,6 +312,7 @@ class Assistant:
         self._last_plan_t = -math.inf
         self._prev = (0.0, 0.0)
         self._ref = (0.0, 0.0)
+        self._last_pose = None
         self._scene = Scene()
         self._plan_flags = frozenset()
         self.rejected = Counter()
@@ -502,6 +505,15 @@ class Assistant:
         if read_pose is None:
             flags.add(Flag.INVALID_POSE)
             self.rejected["pose"] += 1
+        elif self._pose_jumped(read_pose, dt):
+            # The localisation jumped (relocalised, or failed): the path was planned in the old frame.
+            # Drop it and plan again at the next step; the user keeps driving meanwhile.
+            flags.add(Flag.POSE_JUMP)
+            self.rejected["pose_jumps"] += 1
+            self._path = None
+            self._last_plan_t = -math.inf
+        if read_pose is not None:
+            self._last_pose = read_pose
         pose = read_pose if read_pose is not None else np.zeros(3)
 
         v_op, omega_op = axes_to_command(reading.jx, reading.jy, cfg.chair)
@@ -593,6 +605,17 @@ class Assistant:
         return out
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    def _pose_jumped(self, pose: FloatArray, dt: float) -> bool:
+        """Whether ``pose`` is farther from the last one than the chair can move in ``dt`` (twice its
+        limits, plus 10 cm and 0.1 rad for the noise of a localisation)."""
+        last = self._last_pose
+        if last is None:
+            return False
+        chair = self.config.chair
+        step = math.hypot(pose[0] - last[0], pose[1] - last[1])
+        turn = abs(math.remainder(float(pose[2] - last[2]), math.tau))
+        return step > 2.0 * max(chair.v_max, -chair.v_min) * dt + 0.1 or turn > 2.0 * chair.omega_max * dt + 0.1
 
     def _smooth_reference(self, v_r: float, omega_r: float, dt: float) -> tuple[float, float]:
         """First-order low-pass (time constant ``tracking.smoothing_s``) on the assistance's command: each

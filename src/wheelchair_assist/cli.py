@@ -44,9 +44,21 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             print(f"{name:14s} {desc}")
         return 0
     run, render = bench.get(args.name)
-    kwargs = {}
+    kwargs: dict[str, object] = {}
     if args.quick:
         kwargs["quick"] = True
+    for option, only in (("hours", "soak"), ("seconds", "fuzz-scenarios")):  # reliability (issue 8)
+        value = getattr(args, option)
+        if value is not None:
+            if args.name != only:
+                print(f"wheelchair-assist: error: --{option} is an option of bench {only}", file=sys.stderr)
+                return 2
+            kwargs[option] = value
+    if args.tracemalloc:
+        if args.name != "soak":
+            print("wheelchair-assist: error: --tracemalloc is an option of bench soak", file=sys.stderr)
+            return 2
+        kwargs["traced"] = True
     report = run(**kwargs) if kwargs else run()
     print(render(report))
     write_json(report, args.json)
@@ -415,6 +427,47 @@ def _add_interactive_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
 # ---- end of the interactive block ----------------------------------------------------------------
 
 
+# ---- reliability: fault injection (issue 8) --------------------------------------------------------
+
+
+def _cmd_faults(args: argparse.Namespace) -> int:
+    from .bench.common import write_json
+    from .experiments.faults import FaultOptions, render, run_faults
+    from .sim.faults import FAULTS
+
+    faults = tuple(f.strip() for f in args.faults.split(",") if f.strip()) if args.faults else tuple(FAULTS)
+    unknown = [f for f in faults if f not in FAULTS]
+    if unknown:
+        print(f"wheelchair-assist: error: unknown fault {unknown[0]!r}; known: {', '.join(FAULTS)}", file=sys.stderr)
+        return 2
+    opts = FaultOptions(scenario=args.scenario, policy=args.policy, planner=args.planner, faults=faults,
+                        trials=args.trials, seed=args.seed, workers=args.workers,
+                        data_dir=None if args.data_dir is None else str(args.data_dir))  # fmt: skip
+    report = run_faults(opts)
+    print(render(report))
+    write_json(report, args.json)
+    if args.json is not None:
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _add_faults_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("faults", help="fault injection over seeded trials: sensors, inputs and planner failing")
+    p.add_argument("--trials", type=int, default=20, help="trials per fault (and per baseline)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--faults", default=None, help="comma-separated faults (default: all)")
+    p.add_argument("--scenario", default="corridor_group", help="a scenario file or a shipped name")
+    p.add_argument("--policy", default="proposed", choices=["uniform", "proposed", "confidence"])
+    p.add_argument("--planner", default="riskrrt")
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--data-dir", type=Path, default=None, metavar="DIR")
+    p.add_argument("--json", type=Path, default=None, metavar="OUT", help="write the report as JSON")
+    p.set_defaults(handler=_cmd_faults)
+
+
+# ---- end of the reliability block ------------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import bench
 
@@ -435,6 +488,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", choices=[*bench.BENCHMARKS, "list"])
     p.add_argument("--json", type=Path, default=None, metavar="OUT", help="write the report as JSON")
     p.add_argument("--quick", action="store_true", help="a shorter run (fewer repeats)")
+    p.add_argument("--hours", type=float, default=None, metavar="H", help="soak: hours of simulated time (2)")
+    p.add_argument("--seconds", type=float, default=None, metavar="S", help="fuzz-scenarios: time bound (60)")
+    p.add_argument("--tracemalloc", action="store_true", help="soak: also trace Python allocations (about 4x slower)")
     p.set_defaults(handler=_cmd_bench)
 
     p = sub.add_parser("check-config", help="validate an assistant parameter file (YAML)")
@@ -444,6 +500,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sim_commands(sub)  # simulator and experiments (issue 4)
     _add_eval_parser(sub)  # perception on recorded data (issue 5)
     _add_interactive_commands(sub)  # the interactive window: drive, replay (issue 7)
+    _add_faults_command(sub)  # fault injection (issue 8)
     return parser
 
 

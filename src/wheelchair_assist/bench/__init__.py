@@ -15,6 +15,8 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "planner": ("wheelchair_assist.bench.planner", "RiskRRT vs OMPL control RRT: nodes/s, time to goal, cycle cost"),
     "sim": ("wheelchair_assist.bench.sim", "simulator steps/s (chair, 683-beam laser, 10 people) vs IR-SIM"),
     "socialforce": ("wheelchair_assist.bench.socialforce", "social-force step, 10/50/200 people, vs PySocialForce"),
+    "soak": ("wheelchair_assist.bench.soak", "hours of simulated driving: memory, step time, tree size (--hours)"),
+    "fuzz-scenarios": ("wheelchair_assist.bench.fuzz_scenarios", "atheris on the scenario loader (--seconds)"),
 }
 
 
