@@ -204,18 +204,21 @@ def configs(draw: st.DrawFn) -> AssistantConfig:
         chair=chair,
         joystick=dataclasses.replace(CFG.joystick, dead_zone=draw(st.floats(0.0, 0.9))),
         danger=dataclasses.replace(CFG.danger, mode=draw(st.sampled_from(["euclidean", "forward", "user_path"]))),
-        sharing=dataclasses.replace(CFG.sharing, policy=draw(st.sampled_from(["none", "uniform", "proposed",
-                                                                              "confidence"]))),  # fmt: skip
-        safety=dataclasses.replace(CFG.safety, joystick_timeout=draw(st.floats(0.05, 2.0)),
-                                   max_people=draw(st.integers(1, 300))),  # fmt: skip
+        sharing=dataclasses.replace(
+            CFG.sharing, policy=draw(st.sampled_from(["none", "uniform", "proposed", "confidence"]))
+        ),
+        safety=dataclasses.replace(
+            CFG.safety, joystick_timeout=draw(st.floats(0.05, 2.0)), max_people=draw(st.integers(1, 300))
+        ),
         control_rate_hz=rate,
         planner_rate_hz=draw(st.sampled_from([1.0, 5.0, rate])),
     )
 
 
 people_lists = st.lists(
-    st.builds(Person, coordinate, coordinate, nasty, st.one_of(st.floats(-3, 3), nasty),
-              st.one_of(st.floats(-3, 3), nasty)),  # fmt: skip
+    st.builds(
+        Person, coordinate, coordinate, nasty, st.one_of(st.floats(-3, 3), nasty), st.one_of(st.floats(-3, 3), nasty)
+    ),
     max_size=8,
 ).map(lambda ps: ps + ps[:2])  # duplicates too
 
@@ -224,22 +227,44 @@ people_lists = st.lists(
 def observations(draw: st.DrawFn, k: int, t: float) -> Observation:
     """One step's inputs: the stick, the pose, the clock and stamps, a scan, people and groups, each of
     which may be invalid (NaN, inf, negative, out of range, the wrong shape)."""
-    stick = draw(st.one_of(st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5)), st.tuples(nasty, nasty),
-                           st.just((0.0, 0.0)), st.just((0.0, 0.0, 0.0))))  # fmt: skip
-    pose = draw(st.one_of(st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-4, 4)).map(np.array),
-                          st.tuples(nasty, nasty, nasty).map(np.array), st.just(np.zeros(2))))  # fmt: skip
+    stick = draw(
+        st.one_of(
+            st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5)),
+            st.tuples(nasty, nasty),
+            st.just((0.0, 0.0)),
+            st.just((0.0, 0.0, 0.0)),
+        )
+    )
+    pose = draw(
+        st.one_of(
+            st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-4, 4)).map(np.array),
+            st.tuples(nasty, nasty, nasty).map(np.array),
+            st.just(np.zeros(2)),
+        )
+    )
     n_beams = draw(st.sampled_from([0, 1, 30, 5000]))
     ranges = np.full(n_beams, draw(st.one_of(st.floats(-1.0, 8.0), nasty)))
     ranges[:: max(1, n_beams // 7)] = draw(st.one_of(st.floats(-1.0, 8.0), nasty))
     angles = np.linspace(-2.0, 2.0, n_beams)
     points = np.stack([ranges * np.cos(angles), ranges * np.sin(angles)], axis=1) if n_beams else np.zeros((0, 2))
     people = draw(people_lists)
-    groups = [Group((i, i + 1), (2.0, 0.0), draw(st.one_of(st.floats(-1.0, 2.0), nasty))) for i in range(0, len(people) - 1, 3)]
+    groups = [
+        Group((i, i + 1), (2.0, 0.0), draw(st.one_of(st.floats(-1.0, 2.0), nasty)))
+        for i in range(0, len(people) - 1, 3)
+    ]
     clock = draw(st.sampled_from(["ok", "ok", "ok", "nan", "back"]))
     time = t if clock == "ok" else (math.nan if clock == "nan" else t - 1.0)
     stamp = draw(st.one_of(st.none(), st.floats(-2.0, 2.0).map(lambda d: t + d), nasty))
-    return Observation(time, pose, stick, points=points, people=people, groups=groups, scan_stamp=stamp,
-                       velocity=draw(st.one_of(st.none(), st.tuples(nasty, nasty))))  # fmt: skip
+    return Observation(
+        time,
+        pose,
+        stick,
+        points=points,
+        people=people,
+        groups=groups,
+        scan_stamp=stamp,
+        velocity=draw(st.one_of(st.none(), st.tuples(nasty, nasty))),
+    )
 
 
 def _bad_people(people: list[Person]) -> int:
@@ -281,7 +306,10 @@ def test_fuzzed_steps_stay_within_limits(cfg: AssistantConfig, data: st.DataObje
         if out.stop_reason is not None:
             assert out.stop_reason in STOP_FLAGS and out.stop_reason in out.flags
         # Every rejected input is reported: the flag, and the count grown by the number rejected.
-        got = {key: out.rejected.get(key, 0) - before.get(key, 0) for key in ("joystick", "pose", "points", "people", "time")}
+        got = {
+            key: out.rejected.get(key, 0) - before.get(key, 0)
+            for key in ("joystick", "pose", "points", "people", "time")
+        }
         stick = o.joystick
         if len(stick) != 2 or not all(math.isfinite(x) for x in stick):
             assert Flag.INVALID_JOYSTICK in out.flags and got["joystick"] == 1

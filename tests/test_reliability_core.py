@@ -110,8 +110,10 @@ def test_a_stamp_from_the_future_is_stale() -> None:
     "answer",
     [
         "junk",
-        PlanResult(TimedPath.from_rows(np.array([[0.0, 0.0, 0.0, 0.0, 0.5, 0.0], [0.3, np.nan, 0.0, 0.0, 0.5, 0.0]])),
-                   PlanStatus.PARTIAL),  # fmt: skip
+        PlanResult(
+            TimedPath.from_rows(np.array([[0.0, 0.0, 0.0, 0.0, 0.5, 0.0], [0.3, np.nan, 0.0, 0.0, 0.5, 0.0]])),
+            PlanStatus.PARTIAL,
+        ),
         PlanResult(TimedPath.from_rows(np.array([[0.0, 0.0, 0.0, 0.0, np.inf, 0.0]])), PlanStatus.REACHED),
     ],
 )

@@ -12,8 +12,15 @@ import numpy as np
 import pytest
 import yaml
 
-from wheelchair_assist.bench.fuzzfiles import FuzzReport, Hang, attempt, fuzz_target, targets, time_bound
-from wheelchair_assist.bench.fuzzfiles import write_config_seed
+from wheelchair_assist.bench.fuzzfiles import (
+    FuzzReport,
+    Hang,
+    attempt,
+    fuzz_target,
+    targets,
+    time_bound,
+    write_config_seed,
+)
 from wheelchair_assist.config import AssistantConfig, ConfigError, from_mapping, load_config, to_mapping
 from wheelchair_assist.io import DataFormatError, read_carmen, read_csm_log, read_groups, read_trajectories
 from wheelchair_assist.perception.config import PerceptionConfig
@@ -41,7 +48,10 @@ def test_mutated_scenarios_fail_cleanly(name: str) -> None:
     [
         ("config", lambda d: write_config_seed(d / "params.yaml")),
         ("perception-config", lambda d: _dump(d / "perception.yaml", to_mapping(PerceptionConfig()))),
-        ("script", lambda d: _dump(d / "drive.yaml", {"points": [[0.0, 0.0, 0.0], [0.5, 0.0, 0.8]], "keys": [[1.0, "2"]]})),
+        (
+            "script",
+            lambda d: _dump(d / "drive.yaml", {"points": [[0.0, 0.0, 0.0], [0.5, 0.0, 0.8]], "keys": [[1.0, "2"]]}),
+        ),
     ],
 )
 def test_mutated_parameter_files_fail_cleanly(tmp_path: Path, target: str, seed: object) -> None:
@@ -67,8 +77,10 @@ def _excerpt(src: Path, dst: Path, lines: int) -> Path:
 def test_mutated_data_files_fail_cleanly(shared_data: Path, tmp_path: Path) -> None:
     carmen = _excerpt(shared_data / "scanmatch" / "aces-corrected.log.gz", tmp_path / "aces.log", 40)
     with carmen.open("a") as fh:  # the other CARMEN line kind, written by hand
-        fh.write("ROBOTLASER1 0 -1.5708 3.14159 0.0174 50.0 0.01 0 5 1.0 2.0 3.0 4.0 5.0 0 "
-                 "0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.5 0.5 0.0 123.4 host 123.5\n")  # fmt: skip
+        fh.write(
+            "ROBOTLASER1 0 -1.5708 3.14159 0.0174 50.0 0.01 0 5 1.0 2.0 3.0 4.0 5.0 0 "
+            "0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.5 0.5 0.0 123.4 host 123.5\n"
+        )
     seeds = {
         "trajectories": _excerpt(shared_data / "traj" / "crowds_zara01.txt", tmp_path / "zara.txt", 300),
         "groups": shutil.copy(shared_data / "traj" / "zara01_groups.txt", tmp_path / "groups.txt"),
@@ -189,8 +201,13 @@ def test_scenarios_that_would_break_the_simulator_are_refused_at_load(tmp_path: 
 
 @pytest.mark.parametrize(
     ("section", "key", "value"),
-    [("social", "contour_points", 10**9), ("planner", "max_nodes", 10**12), ("planner", "grid_resolution", 1e-9),
-     ("intention", "goal_tries", 10**9), ("safety", "max_people", 0)],  # fmt: skip
+    [
+        ("social", "contour_points", 10**9),
+        ("planner", "max_nodes", 10**12),
+        ("planner", "grid_resolution", 1e-9),
+        ("intention", "goal_tries", 10**9),
+        ("safety", "max_people", 0),
+    ],
 )
 def test_counts_that_would_exhaust_memory_are_refused(section: str, key: str, value: object) -> None:
     with pytest.raises(ConfigError, match=rf"{section}\.{key}"):

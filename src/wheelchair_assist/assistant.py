@@ -16,8 +16,9 @@ import enum
 import math
 import numbers
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -174,10 +175,12 @@ def _read_pose(pose: object) -> FloatArray | None:
 def _read_stick(joystick: object) -> tuple[float, float]:
     """The two axes of ``joystick``, NaN when it is not a pair (then read as invalid, hence at rest)."""
     try:
-        jx, jy = joystick  # type: ignore[misc]
-    except (TypeError, ValueError):
+        pair = tuple(cast(Iterable[object], joystick))
+    except TypeError:
         return math.nan, math.nan
-    x, y = _number(jx), _number(jy)
+    if len(pair) != 2:
+        return math.nan, math.nan
+    x, y = _number(pair[0]), _number(pair[1])
     return (math.nan if x is None else x), (math.nan if y is None else y)
 
 
@@ -201,7 +204,7 @@ def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, in
     return arr[ok], int(arr.shape[0] - np.count_nonzero(ok))
 
 
-def _valid_people(people: Sequence[Person]) -> tuple[list[Person], list[int], int]:
+def _valid_people(people: Sequence[object]) -> tuple[list[Person], list[int], int]:
     """The usable people, the index each had in ``people``, and how many were rejected.
 
     A person without a finite position within range is dropped; a non-finite heading, or a velocity that
@@ -261,8 +264,8 @@ def _valid_path(result: object) -> bool:
     path = result.path
     if path is None:
         return True
-    if not isinstance(path, TimedPath):
-        return False
+    if not isinstance(path, TimedPath):  # a planner may break its type
+        return False  # type: ignore[unreachable]
     rows = np.stack([path.t, path.x, path.y, path.theta, path.v, path.omega])
     return bool(np.isfinite(rows).all() and rows.shape[1] > 0)
 
@@ -363,6 +366,7 @@ class Assistant:
         # drop a group that lost a member or has a bad focus or radius.
         row = {orig: k for k, orig in enumerate(index)}
         good_groups = []
+        groups: list[object]
         try:
             groups = list(obs.groups)
         except TypeError:
@@ -452,10 +456,9 @@ class Assistant:
         if obs.velocity is None:
             return self._prev
         chair = self.config.chair
-        v, w = _read_stick(obs.velocity)
-        if math.isfinite(v) and math.isfinite(w):
-            if abs(v) <= 2.0 * max(chair.v_max, -chair.v_min) and abs(w) <= 2.0 * chair.omega_max:
-                return v, w
+        v, w = _read_stick(obs.velocity)  # NaN for anything but two finite numbers
+        if abs(v) <= 2.0 * max(chair.v_max, -chair.v_min) and abs(w) <= 2.0 * chair.omega_max:
+            return v, w
         flags.add(Flag.INVALID_VELOCITY)
         self.rejected["velocity"] += 1
         return self._prev
@@ -596,7 +599,9 @@ class Assistant:
         scene, flags = self.build_scene(obs)
         t = _number(obs.t)
         # A clock that went backwards (a restarted source) plans at once rather than waiting for it.
-        if t is not None and (t - self._last_plan_t >= 1.0 / self.config.planner_rate_hz - 1e-9 or t < self._last_plan_t):
+        if t is not None and (
+            t - self._last_plan_t >= 1.0 / self.config.planner_rate_hz - 1e-9 or t < self._last_plan_t
+        ):
             self.plan(obs, scene)
         self._scene = scene
         out = self.control(obs, scene)

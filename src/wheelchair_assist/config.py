@@ -450,7 +450,9 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:
-            hint = difflib.get_close_matches(value if isinstance(value, str) else shown(value), [str(a) for a in allowed], n=1)
+            hint = difflib.get_close_matches(
+                value if isinstance(value, str) else shown(value), [str(a) for a in allowed], n=1
+            )
             extra = f" (did you mean {hint[0]!r}?)" if hint else ""
             raise ConfigError(f"expected one of {', '.join(map(repr, allowed))}, got {shown(value)}{extra}", key)
         return value

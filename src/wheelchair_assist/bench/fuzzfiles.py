@@ -299,8 +299,9 @@ def attempt(target: Target, path: Path, mutation: str = "") -> Attempt:
     except (Exception, RecursionError, MemoryError) as exc:
         tb = traceback.extract_tb(exc.__traceback__)
         where = f"{Path(tb[-1].filename).name}:{tb[-1].lineno} {tb[-1].name}" if tb else ""
-        return Attempt(target.name, mutation, "crash", f"{type(exc).__name__}: {exc}"[:300], where,
-                       time.perf_counter() - t0)  # fmt: skip
+        return Attempt(
+            target.name, mutation, "crash", f"{type(exc).__name__}: {exc}"[:300], where, time.perf_counter() - t0
+        )
     return Attempt(target.name, mutation, "ok", "", "", time.perf_counter() - t0)
 
 
@@ -409,8 +410,14 @@ def run_atheris(seconds: float = 60.0, seed_dir: Path | None = None) -> dict[str
         a = attempt(target, probe, "atheris")
         counts["inputs"] += 1
         if a.failed:
-            findings.append({"verdict": a.verdict, "error": a.error, "where": a.where, "input": data[:2000].decode(
-                "utf-8", "replace")})  # fmt: skip
+            findings.append(
+                {
+                    "verdict": a.verdict,
+                    "error": a.error,
+                    "where": a.where,
+                    "input": data[:2000].decode("utf-8", "replace"),
+                }
+            )
         else:
             counts[a.verdict] += 1
 
@@ -419,8 +426,9 @@ def run_atheris(seconds: float = 60.0, seed_dir: Path | None = None) -> dict[str
         pass
     atheris.instrument_all()
     with contextlib.suppress(_Done, SystemExit):
-        atheris.Setup(["wheelchair-assist-fuzz", str(corpus), "-rss_limit_mb=4096", f"-max_total_time={int(seconds) + 1}"],
-                      one)  # fmt: skip
+        atheris.Setup(
+            ["wheelchair-assist-fuzz", str(corpus), "-rss_limit_mb=4096", f"-max_total_time={int(seconds) + 1}"], one
+        )
         atheris.Fuzz()
     shutil.rmtree(tmp, ignore_errors=True)
     return {"seconds": time.perf_counter() - t0, **counts, "findings": findings[:50], "n_findings": len(findings)}

@@ -95,20 +95,30 @@ def run(
                 traced_bytes = tracemalloc.get_traced_memory()[0] if traced else math.nan
                 st = np.asarray(step_times) * 1e3
                 tr = np.asarray(trees) if trees else np.zeros(1)
-                samples.append({
-                    "sim_s": sim_t, "wall_s": time.perf_counter() - wall0, "rss_mb": rss_mb(),
-                    "traced_mb": traced_bytes / 1e6, "objects": float(len(gc.get_objects())), "step_p50_ms": float(np.percentile(st, 50)),
-                    "step_p99_ms": float(np.percentile(st, 99)), "step_max_ms": float(st.max()),
-                    "tree_mean": float(tr.mean()), "tree_max": float(tr.max()), "episodes": episodes,
-                })  # fmt: skip
+                samples.append(
+                    {
+                        "sim_s": sim_t,
+                        "wall_s": time.perf_counter() - wall0,
+                        "rss_mb": rss_mb(),
+                        "traced_mb": traced_bytes / 1e6,
+                        "objects": float(len(gc.get_objects())),
+                        "step_p50_ms": float(np.percentile(st, 50)),
+                        "step_p99_ms": float(np.percentile(st, 99)),
+                        "step_max_ms": float(st.max()),
+                        "tree_mean": float(tr.mean()),
+                        "tree_max": float(tr.max()),
+                        "episodes": episodes,
+                    }
+                )
                 step_times, trees = [], []
                 next_sample += sample_s
         if ep.outcome is not None:
             outcomes[ep.outcome.value] = outcomes.get(ep.outcome.value, 0) + 1
     if traced:
         tracemalloc.stop()
-    return _summary(samples, hours, scenario, policy, planner, episodes, collisions, outcomes, tree_cap,
-                    time.perf_counter() - wall0)  # fmt: skip
+    return _summary(
+        samples, hours, scenario, policy, planner, episodes, collisions, outcomes, tree_cap, time.perf_counter() - wall0
+    )
 
 
 def _summary(
@@ -180,7 +190,8 @@ def render(report: dict[str, Any]) -> str:
     r = report
     lines = [
         f"soak: {r['hours']:g} h of {r['scenario']} ({r['policy']}, {r['planner']}), {r['episodes']} episodes "
-        f"{r['outcomes']}, {r['collisions']} collisions, {r['wall_s']:.0f} s wall ({r['real_time_factor']:.1f}x real time)",
+        f"{r['outcomes']}, {r['collisions']} collisions, {r['wall_s']:.0f} s wall "
+        f"({r['real_time_factor']:.1f}x real time)",
         f"memory after warm-up: RSS {r['rss_growth_mb']:+.1f} MB (bound {RSS_GROWTH_MB:g}; {r['rss_start_mb']:.0f} -> "
         f"{r['rss_end_mb']:.0f} MB), live objects {r['objects_growth']:+.0f} (bound {OBJECTS_GROWTH}), traced "
         f"{r['traced_growth_mb']:+.2f} MB (bound {TRACED_GROWTH_MB:g}; NaN: not traced)",

@@ -86,7 +86,9 @@ class TrialFaultResult:
     flags: dict[str, int] = field(default_factory=dict)
 
 
-def _run_trial(world: World, opts: FaultOptions, variant: str, trial: int, seed: int, start: float) -> TrialFaultResult:
+def run_fault_trial(
+    world: World, opts: FaultOptions, variant: str, trial: int, seed: int, start: float
+) -> TrialFaultResult:
     kind = variant if variant in FAULTS else "none"
     policy = "none" if variant == "none" else opts.policy
     spec = FaultSpec(kind, start=start, duration=opts.duration)
@@ -146,8 +148,9 @@ def _run_trial(world: World, opts: FaultOptions, variant: str, trial: int, seed:
         if kind == "pose_jump":
             hits = [r for r in rows if Flag.POSE_JUMP in r[5]]
             # The onset and the end of the window are the two jumps.
-            res.reported = min(1.0, len([r for r in hits if abs(r[0] - start) < dt + 1e-9 or abs(r[0] - end) < dt + 1e-9])
-                               / 2.0)  # fmt: skip
+            res.reported = min(
+                1.0, len([r for r in hits if abs(r[0] - start) < dt + 1e-9 or abs(r[0] - end) < dt + 1e-9]) / 2.0
+            )
         elif kind == "joystick_spike":
             spikes = [r for k, r in enumerate(rows) if spec.active(r[0]) and k % 3 == 0]  # step k: FaultyEpisode's
             res.reported = sum(1 for r in spikes if any(f in r[5] for f in expected)) / max(1, len(spikes))
@@ -164,7 +167,7 @@ def _run_trial(world: World, opts: FaultOptions, variant: str, trial: int, seed:
 
 
 def _chunk(world: World, opts: FaultOptions, jobs: list[tuple[str, int, int, float]]) -> list[TrialFaultResult]:
-    return [_run_trial(world, opts, v, k, s, st) for v, k, s, st in jobs]
+    return [run_fault_trial(world, opts, v, k, s, st) for v, k, s, st in jobs]
 
 
 def run_faults(opts: FaultOptions, progress: bool = True) -> dict[str, Any]:
@@ -207,7 +210,9 @@ def run_faults(opts: FaultOptions, progress: bool = True) -> dict[str, Any]:
         }
         if v in FAULTS:
             caused = [
-                k for k in range(opts.trials) if by[(v, k)].collisions > max(by[("nofault", k)].collisions, by[("none", k)].collisions)
+                k
+                for k in range(opts.trials)
+                if by[(v, k)].collisions > max(by[("nofault", k)].collisions, by[("none", k)].collisions)
             ]
             entry["trials_fault_caused_collision"] = len(caused)
             entry["caused_seeds"] = [seeds[k] for k in caused]
@@ -242,16 +247,25 @@ def render(report: dict[str, Any]) -> str:
             return "-" if x is None else fmt.format(x)
 
         rows.append(
-            [v, str(e["collisions"]), f("trials_fault_caused_collision", "{}"), f("reported"), f("stop_over_bound_max"),
-             f("onset_over_bound_max"), f("recovery_max_s")]  # fmt: skip
+            [
+                v,
+                str(e["collisions"]),
+                f("trials_fault_caused_collision", "{}"),
+                f("reported"),
+                f("stop_over_bound_max"),
+                f("onset_over_bound_max"),
+                f("recovery_max_s"),
+            ]
         )
     header = ["variant", "collisions", "caused by fault", "reported", "stop/bound", "onset/bound", "recovery max s"]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths, strict=True)))
-             for r in [header, *rows]]  # fmt: skip
+    lines = [
+        "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths, strict=True)))
+        for r in [header, *rows]
+    ]
     o = report["options"]
     head = f"{o['scenario']}, {o['policy']}, {o['planner']}: {o['trials']} trials per variant, seed {o['seed']}"
     return "\n".join([head, *lines, f"({report['elapsed_s']:.0f} s)"])
 
 
-__all__ = ["FAULT_FLAGS", "FaultOptions", "TrialFaultResult", "render", "run_faults"]
+__all__ = ["FAULT_FLAGS", "FaultOptions", "TrialFaultResult", "render", "run_fault_trial", "run_faults"]

@@ -208,7 +208,6 @@ def _csm_scan(o: dict[str, Any], k: int) -> RawScan:
         pose=_pose_or_nan(o, "true_pose"),
         odometry=_pose_or_nan(o, "odometry"),
     )
-    return scans
 
 
 __all__ = ["read_carmen", "read_csm_log"]

@@ -119,7 +119,9 @@ def read_trajectories(path: str | Path, frame_period: float = 0.04) -> Trajector
         if not all(np.isfinite([frame, pid, x, y])) or not pid.is_integer():
             raise DataFormatError(f"{p}:{lineno}: non-finite value or non-integer id in {line[:80]!r}")
         if abs(pid) > _MAX_ID or max(abs(frame), abs(x), abs(y)) > _MAX_VALUE:
-            raise DataFormatError(f"{p}:{lineno}: a value is out of range (|id| > {_MAX_ID} or > {_MAX_VALUE:g}) in {line[:80]!r}")
+            raise DataFormatError(
+                f"{p}:{lineno}: a value is out of range (|id| > {_MAX_ID} or > {_MAX_VALUE:g}) in {line[:80]!r}"
+            )
         rows.append((frame, int(pid), x, y))
     if not rows:
         raise DataFormatError(f"{p}: no trajectory rows")

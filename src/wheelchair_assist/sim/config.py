@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from ..config import ConfigError
 from ..control import IMPAIRMENTS
 
-
 #: Longest trial (s): ten days of simulated time.
 MAX_TIMEOUT = 864_000.0
 

@@ -101,8 +101,17 @@ def _moved(obs: Observation, believed: FloatArray) -> Observation:
     for p in obs.people:
         xy = rot @ np.array([p.x, p.y]) + b
         vel = rot @ np.array([p.vx, p.vy])
-        people.append(Person(float(xy[0]), float(xy[1]), p.theta + dth, float(vel[0]), float(vel[1]), p.id,
-                             heading_known=p.heading_known))  # fmt: skip
+        people.append(
+            Person(
+                float(xy[0]),
+                float(xy[1]),
+                p.theta + dth,
+                float(vel[0]),
+                float(vel[1]),
+                p.id,
+                heading_known=p.heading_known,
+            )
+        )
     groups = []
     for g in obs.groups:
         c = rot @ np.asarray(g.center, dtype=float) + b
