@@ -17,6 +17,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "socialforce": ("wheelchair_assist.bench.socialforce", "social-force step, 10/50/200 people, vs PySocialForce"),
     "soak": ("wheelchair_assist.bench.soak", "hours of simulated driving: memory, step time, tree size (--hours)"),
     "fuzz-scenarios": ("wheelchair_assist.bench.fuzz_scenarios", "atheris on the scenario loader (--seconds)"),
+    "fuzz-files": ("wheelchair_assist.bench.fuzz_files", "every loader and reader on mutated real files"),
 }
 
 

@@ -381,17 +381,83 @@ def write_config_seed(path: Path) -> Path:
 # --------------------------------------------------------------------------------------------------
 # coverage-guided: atheris on the scenario loader
 
+#: The modules whose functions atheris instruments (the loading path of a scenario).
+ATHERIS_MODULES = (
+    "wheelchair_assist.config",
+    "wheelchair_assist.sim.config",
+    "wheelchair_assist.sim.scenario",
+    "wheelchair_assist.sim.walls",
+    "wheelchair_assist.io.trajectories",
+)
+
+
+def _instrument(module_names: tuple[str, ...]) -> int:
+    """Instrument (in place) every function and method defined in ``module_names``; returns how many."""
+    import importlib
+    import inspect
+
+    import atheris
+
+    n = 0
+    for name in module_names:
+        module = importlib.import_module(name)
+        for obj in vars(module).values():
+            funcs = []
+            if inspect.isfunction(obj) and obj.__module__ == name:
+                funcs.append(obj)
+            elif inspect.isclass(obj) and obj.__module__ == name:
+                funcs += [f for f in vars(obj).values() if inspect.isfunction(f)]
+            for f in funcs:
+                atheris.instrument_func(f)
+                n += 1
+    return n
+
+
+def atheris_child(seconds: float, corpus: str, out: str) -> None:
+    """The fuzzing process (libFuzzer exits the process at the end): one JSON line per input to ``out``."""
+    import json
+    import sys
+
+    import atheris
+
+    target = targets()["scenario"]
+    work = Path(out).parent
+    probe = work / "input.yaml"
+    log = open(out, "a", encoding="utf-8")  # noqa: SIM115  # open for the life of the process
+
+    def one(data: bytes) -> None:
+        probe.write_bytes(data)
+        a = attempt(target, probe, "atheris")
+        row: dict[str, str] = {"verdict": a.verdict}
+        if a.failed:
+            row.update(error=a.error, where=a.where, input=data[:2000].decode("utf-8", "replace"))
+        log.write(json.dumps(row) + "\n")
+        log.flush()
+
+    _instrument(ATHERIS_MODULES)
+    args = [
+        sys.argv[0],
+        corpus,
+        f"-max_total_time={max(1, int(seconds))}",
+        "-timeout=20",
+        "-rss_limit_mb=3072",
+        f"-artifact_prefix={work}/",
+        "-print_final_stats=1",
+    ]
+    atheris.Setup(args, one)
+    atheris.Fuzz()
+
 
 def run_atheris(seconds: float = 60.0, seed_dir: Path | None = None) -> dict[str, Any]:
-    """Coverage-guided fuzzing (atheris, libFuzzer) of the scenario loader for ``seconds``; the shipped
-    scenarios are the corpus. Any exception other than a ConfigError naming the file is a finding."""
-    import atheris
+    """Coverage-guided fuzzing (atheris, libFuzzer) of the scenario loader for ``seconds``, in a child
+    process; the shipped scenarios (and ``seed_dir``'s YAML files) are the corpus. A finding is anything
+    but a ConfigError naming the file, or a hang."""
+    import json
+    import subprocess
+    import sys
 
     from .. import sim
 
-    findings: list[dict[str, str]] = []
-    counts = {"inputs": 0, "ok": 0, "clean": 0}
-    target = targets()["scenario"]
     tmp = Path(tempfile.mkdtemp(prefix="wa-atheris-"))
     corpus = tmp / "corpus"
     corpus.mkdir()
@@ -400,42 +466,32 @@ def run_atheris(seconds: float = 60.0, seed_dir: Path | None = None) -> dict[str
     if seed_dir is not None:
         for f in Path(seed_dir).glob("*.yaml"):
             shutil.copy(f, corpus / f.name)
-    probe = tmp / "input.yaml"
-    t_end = time.perf_counter() + seconds
-
-    def one(data: bytes) -> None:
-        if time.perf_counter() > t_end:
-            raise _Done
-        probe.write_bytes(data)
-        a = attempt(target, probe, "atheris")
-        counts["inputs"] += 1
-        if a.failed:
-            findings.append(
-                {
-                    "verdict": a.verdict,
-                    "error": a.error,
-                    "where": a.where,
-                    "input": data[:2000].decode("utf-8", "replace"),
-                }
-            )
-        else:
-            counts[a.verdict] += 1
-
+    out = tmp / "attempts.jsonl"
+    code = (
+        "from wheelchair_assist.bench.fuzzfiles import atheris_child; "
+        f"atheris_child({seconds!r}, {str(corpus)!r}, {str(out)!r})"
+    )
     t0 = time.perf_counter()
-    with atheris.instrument_imports():
-        pass
-    atheris.instrument_all()
-    with contextlib.suppress(_Done, SystemExit):
-        atheris.Setup(
-            ["wheelchair-assist-fuzz", str(corpus), "-rss_limit_mb=4096", f"-max_total_time={int(seconds) + 1}"], one
-        )
-        atheris.Fuzz()
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=seconds + 300, check=False
+    )
+    elapsed = time.perf_counter() - t0
+    rows = [json.loads(line) for line in out.read_text().splitlines()] if out.exists() else []
+    counts = {v: sum(1 for r in rows if r["verdict"] == v) for v in ("ok", "clean")}
+    findings = [r for r in rows if r["verdict"] not in ("ok", "clean")]
+    crashes = sorted(p.name for p in tmp.iterdir() if p.name.startswith(("crash-", "timeout-", "oom-")))
+    stats = [ln for ln in proc.stderr.splitlines() if ln.startswith(("stat::", "#", "Done"))][-12:]
     shutil.rmtree(tmp, ignore_errors=True)
-    return {"seconds": time.perf_counter() - t0, **counts, "findings": findings[:50], "n_findings": len(findings)}
-
-
-class _Done(Exception):
-    """The time budget of the atheris run is spent."""
+    return {
+        "seconds": elapsed,
+        "inputs": len(rows),
+        **counts,
+        "findings": findings[:50],
+        "n_findings": len(findings),
+        "libfuzzer_artifacts": crashes,
+        "libfuzzer_exit": proc.returncode,
+        "libfuzzer_stats": stats,
+    }
 
 
 __all__ = [
@@ -446,6 +502,7 @@ __all__ = [
     "FuzzReport",
     "Hang",
     "Target",
+    "atheris_child",
     "attempt",
     "fuzz_target",
     "run_atheris",
