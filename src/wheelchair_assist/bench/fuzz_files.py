@@ -117,9 +117,10 @@ def render(report: dict[str, Any]) -> str:
     lines = [f"fuzz-files: {report['attempts_per_seed']} mutations per seed file"]
     for name, e in report["targets"].items():
         v = e["verdicts"]
+        ok, clean = v.get("ok", 0), v.get("clean", 0)
         lines.append(
-            f"  {name:18s} {e['attempts']:5d} attempts: {v.get('ok', 0):5d} loaded, "
-            f"{v.get('clean', 0):5d} clean errors, {e['attempts'] - v.get('ok', 0) - v.get('clean', 0):3d} failures; slowest {e['slowest_s']:.2f} s"
+            f"  {name:18s} {e['attempts']:5d} attempts: {ok:5d} loaded, {clean:5d} clean errors, "
+            f"{e['attempts'] - ok - clean:3d} failures; slowest {e['slowest_s']:.2f} s"
         )
         for f in e["failures"][:3]:
             lines.append(f"      {f['verdict']} [{f['mutation']}] {f['where']} {f['error'][:150]}")
