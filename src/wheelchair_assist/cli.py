@@ -266,6 +266,134 @@ def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 # ---- end of the simulator block ------------------------------------------------------------------
 
 
+# ---- ROS 2: the node, the simulated chair over ROS, replay (issue 6) -----------------------------
+
+_ROS_HINT = "the ROS 2 commands need the ros extra: pip install 'wheelchair-assist[ros]'"
+
+
+def _ros_import_error(exc: ImportError) -> int:
+    print(f"wheelchair-assist: error: {exc} ({_ROS_HINT})", file=sys.stderr)
+    return 2
+
+
+def _cmd_ros(args: argparse.Namespace) -> int:
+    try:
+        from .ros.node import run_node
+    except ImportError as exc:
+        return _ros_import_error(exc)
+    from .recording import RecordingError
+
+    try:
+        return run_node(args.params, args.record, args.ros_args)
+    except RecordingError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _cmd_ros_sim(args: argparse.Namespace) -> int:
+    if args.write_params is not None:
+        import yaml
+
+        # Imports nothing of rclpy: the file can be written where ROS is not installed.
+        from .ros.params import params_from_mapping, scenario_params
+        from .sim import load_scenario
+
+        world = load_scenario(args.scenario, data_dir=args.data_dir)
+        mapping = scenario_params(world, args.policy, args.people)
+        params_from_mapping(mapping, source=str(args.write_params))  # the file must load back
+        args.write_params.write_text(yaml.safe_dump(mapping, sort_keys=False), encoding="utf-8")
+        print(f"wrote {args.write_params}")
+        return 0
+    try:
+        from .ros.simbridge import run_sim
+    except ImportError as exc:
+        return _ros_import_error(exc)
+    return run_sim(
+        str(args.scenario),
+        params_path=None if args.params is None else str(args.params),
+        seed=args.seed,
+        rate=args.rate,
+        people=args.people,
+        joystick=args.joystick,
+        timeout=args.timeout,
+        wait=args.wait,
+        json_out=None if args.json is None else str(args.json),
+        data_dir=None if args.data_dir is None else str(args.data_dir),
+        ros_args=args.ros_args,
+    )
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .recording import RecordingError, read_recording, rerun
+
+    if args.rerun:
+        try:
+            report = rerun(read_recording(args.file), planner_name=args.planner, tolerance=args.tolerance)
+        except (RecordingError, ImportError) as exc:
+            print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+            return 2
+        print(report.render())
+        return 0
+    import importlib
+
+    # The replay window belongs to the interactive simulator (viz.window), which may not be installed.
+    try:
+        window = importlib.import_module("wheelchair_assist.viz.window")
+    except ImportError as exc:
+        print(
+            f"wheelchair-assist: error: replay without --rerun opens the interactive window "
+            f"(wheelchair_assist.viz.window), which cannot be imported here: {exc}. "
+            "Use --rerun to re-run the core on the recording, or install the interactive extra.",
+            file=sys.stderr,
+        )
+        return 2
+    replay = getattr(window, "replay", None)
+    if replay is None:
+        print("wheelchair-assist: error: wheelchair_assist.viz.window has no replay(path) function", file=sys.stderr)
+        return 2
+    return int(replay(args.file) or 0)
+
+
+def _add_ros_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    ros_args = argparse.ArgumentParser(add_help=False)
+    ros_args.add_argument(
+        "--ros-args",
+        nargs=argparse.REMAINDER,
+        dest="ros_args",
+        default=[],
+        help="everything after it goes to ROS 2 (-p name:=value, -r __ns:=/ns, --params-file F)",
+    )
+    p = sub.add_parser("ros", parents=[ros_args], help="the ROS 2 node: joy, scan, odom in; cmd_vel, markers out")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file (YAML)")
+    p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap", help="record inputs and outputs")
+    p.set_defaults(handler=_cmd_ros)
+
+    p = sub.add_parser("ros-sim", parents=[ros_args], help="a simulated chair over ROS 2 for the node to drive")
+    p.add_argument("scenario", help="a scenario YAML file or a shipped name (corridor_group, ...)")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE", help="the node's parameter file (topics, joy)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rate", type=float, default=1.0, help="simulated seconds per wall-clock second (default 1)")
+    p.add_argument("--people", action="store_true", help="also publish the people in sight (PoseArray)")
+    p.add_argument("--joystick", default="sim", choices=["sim", "real"], help="simulated user, or a real joy driver")
+    p.add_argument("--timeout", type=float, default=None, metavar="S", help="end the episode after S simulated s")
+    p.add_argument("--wait", type=float, default=30.0, metavar="S", help="how long to wait for the node (wall s)")
+    p.add_argument("--json", type=Path, default=None, metavar="OUT", help="write the report as JSON")
+    p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
+    p.add_argument("--write-params", type=Path, default=None, metavar="FILE", help="write the node's parameters, exit")
+    p.add_argument("--policy", default=None, help="with --write-params: the sharing policy")
+    p.set_defaults(handler=_cmd_ros_sim)
+
+    p = sub.add_parser("replay", help="a recording: --rerun re-runs the core on it; without, the window")
+    p.add_argument("file", type=Path, metavar="FILE")
+    p.add_argument("--rerun", action="store_true", help="re-run the core and report where its output differs")
+    p.add_argument("--planner", default=None, help="with --rerun: planner name (default: the recorded one)")
+    p.add_argument("--tolerance", type=float, default=1e-6, help="with --rerun: |dv|, |domega| counted as a difference")
+    p.set_defaults(handler=_cmd_replay)
+
+
+# ---- end of the ROS 2 block ----------------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import bench
 
@@ -294,6 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_check_config)
     _add_sim_commands(sub)  # simulator and experiments (issue 4)
     _add_eval_parser(sub)  # perception on recorded data (issue 5)
+    _add_ros_commands(sub)  # ROS 2 node, simulated chair, replay (issue 6)
     return parser
 
 

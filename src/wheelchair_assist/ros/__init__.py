@@ -1,0 +1,15 @@
+"""ROS 2 (the ``ros`` extra): the assistance as a node between the joystick, the laser and the base, and
+the simulator as a chair over ROS.
+
+- :mod:`.params` (no rclpy): the node's parameters, the core's configuration plus the node's own;
+- :mod:`.convert` (no rclpy): messages to the core's values, checked;
+- :mod:`.node`: the node, ``wheelchair-assist ros``;
+- :mod:`.simbridge`: the simulated chair, ``wheelchair-assist ros-sim``.
+
+Only this package imports rclpy, and only in :mod:`.node`, :mod:`.markers` and :mod:`.simbridge`, which
+the command line imports when a ROS command runs.
+"""
+
+from .params import JoyConfig, NodeConfig, NodeParams, TopicsConfig, load_params, params_from_mapping
+
+__all__ = ["JoyConfig", "NodeConfig", "NodeParams", "TopicsConfig", "load_params", "params_from_mapping"]

@@ -1,0 +1,215 @@
+"""Messages to the core's values, checked: the node's only translation work (no rclpy import here).
+
+Each reader takes the fields of a ROS 2 message (or the message itself, read by attribute) and returns
+the core's value, or raises :class:`InvalidMessage` with a short ``kind`` (counted in the diagnostics)
+and a reason. Nothing here plans, predicts or decides: that is the core's work.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..geometry import FloatArray, transform_points
+from ..perception import LaserScan
+from ..social import Person
+from .params import JoyConfig
+
+
+class InvalidMessage(ValueError):
+    """A message the node cannot use; ``kind`` names the check that failed (a diagnostics counter)."""
+
+    def __init__(self, kind: str, reason: str) -> None:
+        super().__init__(reason)
+        self.kind = kind
+
+
+def stamp_seconds(header: Any) -> float:
+    """A ``std_msgs/Header`` stamp in seconds (0.0 when unset)."""
+    return float(header.stamp.sec) + float(header.stamp.nanosec) * 1e-9
+
+
+def seconds_to_stamp(t: float) -> tuple[int, int]:
+    """``(sec, nanosec)`` of ``t`` (s) for ``builtin_interfaces/Time``."""
+    sec = math.floor(t)
+    nsec = round((t - sec) * 1e9)
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return int(sec), int(nsec)
+
+
+def yaw_of(qx: float, qy: float, qz: float, qw: float) -> float:
+    """Heading (rad) of a quaternion (normalised first); raises :class:`InvalidMessage` on a zero or
+    non-finite quaternion."""
+    n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if not math.isfinite(n) or n < 1e-9:
+        raise InvalidMessage("bad_quaternion", f"quaternion ({qx}, {qy}, {qz}, {qw}) is not a rotation")
+    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def quaternion_of_yaw(theta: float) -> tuple[float, float, float, float]:
+    """``(x, y, z, w)`` of a rotation by ``theta`` (rad) about z."""
+    return 0.0, 0.0, math.sin(theta / 2.0), math.cos(theta / 2.0)
+
+
+# --------------------------------------------------------------------------------------------------
+# joystick
+
+
+def joy_axes(axes: Sequence[float], buttons: Sequence[int], cfg: JoyConfig) -> tuple[float, float]:
+    """The core's ``(jx, jy)`` (``jx`` right positive, ``jy`` forward) from ``sensor_msgs/Joy`` arrays.
+
+    Values are passed on as they are (a NaN reaches the core, which treats it as at rest and reports it);
+    too short arrays are rejected. A released dead man's switch gives ``(0, 0)``.
+    """
+    need = max(cfg.axis_x, cfg.axis_y) + 1
+    if len(axes) < need:
+        raise InvalidMessage("joy_axes", f"joy has {len(axes)} axes; the mapping reads axes {cfg.axis_x}, {cfg.axis_y}")
+    if cfg.deadman_button >= 0:
+        if len(buttons) <= cfg.deadman_button:
+            raise InvalidMessage(
+                "joy_buttons", f"joy has {len(buttons)} buttons; the dead man's switch is button {cfg.deadman_button}"
+            )
+        if not buttons[cfg.deadman_button]:
+            return 0.0, 0.0
+    x = float(axes[cfg.axis_x])
+    y = float(axes[cfg.axis_y])
+    jx = x if cfg.invert_x else -x  # ROS: left positive; the core: right positive
+    jy = -y if cfg.invert_y else y
+    return jx, jy
+
+
+def joy_message_axes(jx: float, jy: float, cfg: JoyConfig) -> tuple[list[float], list[int]]:
+    """The ``sensor_msgs/Joy`` arrays that :func:`joy_axes` reads as ``(jx, jy)`` (dead man pressed)."""
+    axes = [0.0] * (max(cfg.axis_x, cfg.axis_y) + 1)
+    axes[cfg.axis_x] = jx if cfg.invert_x else -jx
+    axes[cfg.axis_y] = -jy if cfg.invert_y else jy
+    buttons = [0] * (cfg.deadman_button + 1)
+    if cfg.deadman_button >= 0:
+        buttons[cfg.deadman_button] = 1
+    return axes, buttons
+
+
+# --------------------------------------------------------------------------------------------------
+# laser
+
+
+def laser_scan(
+    msg: Any, mount: Sequence[float] | FloatArray, stamp: float | None = None, *, max_size_error: int = 1
+) -> LaserScan:
+    """A checked :class:`~wheelchair_assist.perception.LaserScan` from a ``sensor_msgs/LaserScan``.
+
+    Beam ``k`` points at ``angle_min + k angle_increment``; the number of ranges must match
+    ``(angle_max - angle_min) / angle_increment + 1`` within ``max_size_error`` (drivers differ by one).
+    Invalid ranges (NaN, inf, outside ``[range_min, range_max]``) are dropped by ``LaserScan`` and
+    counted in its ``n_dropped``: REP 117 uses them for "no return", so they do not make a message
+    invalid. A clockwise scan (negative increment) is reversed. ``mount`` is the laser's pose in the chair
+    frame; ``stamp`` (s) defaults to the header's.
+    """
+    a0, a1, inc = float(msg.angle_min), float(msg.angle_max), float(msg.angle_increment)
+    r_min, r_max = float(msg.range_min), float(msg.range_max)
+    if not all(math.isfinite(v) for v in (a0, a1, inc, r_min, r_max)):
+        raise InvalidMessage("scan_fields", "scan angles or range limits are not finite")
+    if inc == 0.0 or abs(inc) > math.pi:
+        raise InvalidMessage("scan_fields", f"scan angle_increment {inc} is not a usable beam spacing")
+    if not (0.0 <= r_min < r_max):
+        raise InvalidMessage("scan_fields", f"scan range limits [{r_min}, {r_max}] are not 0 <= min < max")
+    ranges = np.asarray(msg.ranges, dtype=float).reshape(-1)
+    expected = round((a1 - a0) / inc) + 1
+    if ranges.size == 0 or abs(ranges.size - expected) > max_size_error:
+        raise InvalidMessage(
+            "scan_size", f"scan has {ranges.size} ranges for {expected} beams from {a0:.4f} to {a1:.4f} rad"
+        )
+    angles: FloatArray = a0 + inc * np.arange(ranges.size, dtype=np.float64)
+    if inc < 0.0:
+        angles, ranges = angles[::-1].copy(), ranges[::-1].copy()
+    t = stamp_seconds(msg.header) if stamp is None else float(stamp)
+    return LaserScan.from_ranges(
+        ranges, angles, r_min, r_max, stamp=t, frame_id=str(msg.header.frame_id), sensor_pose=np.asarray(mount)
+    )
+
+
+# --------------------------------------------------------------------------------------------------
+# odometry and people
+
+
+@dataclass(frozen=True, slots=True)
+class Odom:
+    """The chair's pose ``(x, y, theta)`` in the odometry frame and its measured ``(v, omega)``."""
+
+    pose: FloatArray
+    velocity: tuple[float, float]
+
+
+def odometry(msg: Any) -> Odom:
+    """A checked :class:`Odom` from a ``nav_msgs/Odometry`` (pose in its frame, twist in the chair's)."""
+    p = msg.pose.pose
+    q = p.orientation
+    x, y = float(p.position.x), float(p.position.y)
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InvalidMessage("odom_values", f"odometry position ({x}, {y}) is not finite")
+    theta = yaw_of(float(q.x), float(q.y), float(q.z), float(q.w))
+    v, w = float(msg.twist.twist.linear.x), float(msg.twist.twist.angular.z)
+    if not (math.isfinite(v) and math.isfinite(w)):
+        raise InvalidMessage("odom_values", f"odometry velocity ({v}, {w}) is not finite")
+    return Odom(np.array([x, y, theta]), (v, w))
+
+
+def people_from_poses(poses: Sequence[Any], chair_pose: FloatArray | None) -> tuple[tuple[Person, ...], int]:
+    """People from ``geometry_msgs/Pose`` values (heading from the orientation, velocity unknown: 0) and
+    the number dropped for non-finite values. With ``chair_pose`` the poses are in the chair frame and are
+    put in the world with it. Ids are the indices in the message."""
+    people = []
+    bad = 0
+    for i, p in enumerate(poses):
+        x, y = float(p.position.x), float(p.position.y)
+        o = p.orientation
+        try:
+            th = yaw_of(float(o.x), float(o.y), float(o.z), float(o.w))
+        except InvalidMessage:
+            bad += 1
+            continue
+        if not (math.isfinite(x) and math.isfinite(y)):
+            bad += 1
+            continue
+        if chair_pose is not None:
+            x, y = (float(c) for c in transform_points(chair_pose, np.array([[x, y]]))[0])
+            th = th + float(chair_pose[2])
+        people.append(Person(x, y, math.atan2(math.sin(th), math.cos(th)), 0.0, 0.0, i, True))
+    return tuple(people), bad
+
+
+def goals_from_poses(poses: Sequence[Any]) -> FloatArray:
+    """Pre-set goals ``(n, 3)`` from ``geometry_msgs/Pose`` values; non-finite ones are dropped."""
+    rows = []
+    for p in poses:
+        o = p.orientation
+        try:
+            th = yaw_of(float(o.x), float(o.y), float(o.z), float(o.w))
+        except InvalidMessage:
+            continue
+        row = [float(p.position.x), float(p.position.y), th]
+        if all(math.isfinite(v) for v in row):
+            rows.append(row)
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+__all__ = [
+    "InvalidMessage",
+    "Odom",
+    "goals_from_poses",
+    "joy_axes",
+    "joy_message_axes",
+    "laser_scan",
+    "odometry",
+    "people_from_poses",
+    "quaternion_of_yaw",
+    "seconds_to_stamp",
+    "stamp_seconds",
+    "yaw_of",
+]

@@ -1,0 +1,710 @@
+"""The ROS 2 node: joystick, laser and odometry in, the blended velocity out (``wheelchair-assist ros``).
+
+The node converts messages to the core's values (:mod:`.convert`) and calls the core; it plans nothing
+itself. Two loops share one :class:`~wheelchair_assist.assistant.Assistant`:
+
+- **control** (``control_rate_hz``, 50 Hz by default), in the executor's thread: each joystick message runs
+  :meth:`Assistant.control` at once with the newest inputs (``node.control_on_joy``), and a timer runs it
+  whenever no step ran for a period, so stale inputs are noticed and the chair brakes even when nothing
+  arrives. It publishes ``cmd_vel`` first, then the assistance state and the stop reason.
+- **planner** (``planner_rate_hz``, 10 Hz), in its own thread: the project's perception on every new scan
+  (or the people of the ``people`` topic, grouped by the core's group detector), then
+  :meth:`Assistant.plan` (short-term goal and RiskRRT), then the RViz markers.
+
+Thread safety. The subscriptions, the control loop and the timers run in one single-threaded executor;
+the planner thread is the only other thread. Every input callback builds a new immutable
+:class:`Inputs` and swaps the reference in one assignment; each loop reads that reference once per cycle,
+so it sees one consistent set of inputs and never waits for a lock. The planner thread publishes the
+people it perceived the same way (:class:`SocialInput`). The core's ``plan()`` publishes its results (the
+path, the goal estimate, its flags) by single attribute assignments that ``control()`` reads once per step,
+so the control loop never waits for the planner. The recorder is only written from the executor's thread.
+
+Safety (DESIGN 11): the core gets each input's arrival time (the node's clock) as its stamp, so a silent
+joystick, laser or odometry stops the chair within the braking limits (``safety.*_timeout``); before the
+first message of each, the input counts as stale. Invalid messages (wrong array sizes, non-finite values,
+out-of-order header stamps) are dropped and counted in ``diagnostics``; on shutdown a zero command is
+published.
+"""
+
+from __future__ import annotations
+
+import array
+import dataclasses
+import math
+import signal
+import sys
+import threading
+import time
+from collections import Counter, deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseArray, Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import Joy
+from sensor_msgs.msg import LaserScan as LaserScanMsg
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from visualization_msgs.msg import MarkerArray
+
+from ..assistant import Assistant, AssistOutput, Observation
+from ..config import ConfigError, to_mapping, unknown_key_error
+from ..geometry import FloatArray
+from ..perception import (
+    GroupDetector,
+    HandTunedRule,
+    LegClassifier,
+    PeoplePerception,
+    TreeEnsemble,
+    default_classifier,
+)
+from ..perception import LaserScan as CoreScan
+from ..planning import RiskRRT, Scene, make_planner
+from ..recording import STATE_FIELDS, Recorder, state_row
+from ..social import Group, Person
+from .convert import (
+    InvalidMessage,
+    goals_from_poses,
+    joy_axes,
+    laser_scan,
+    odometry,
+    people_from_poses,
+    seconds_to_stamp,
+    stamp_seconds,
+)
+from .markers import MarkerBuilder
+from .params import NodeParams, load_params, params_from_ros, params_to_mapping, ros_parameters
+from .stats import DurationStats, InputStats, PlannerReport, RateMeter
+
+# Parameters rclpy declares on every node, which an override may set.
+_RCLPY_PARAMETERS = ("use_sim_time", "start_type_description_service")
+
+
+@dataclass(frozen=True, eq=False)
+class ScanInput:
+    """A checked scan, its arrival time ``t`` (s, node clock), the chair's pose then and its points in the
+    world (``None`` before the first odometry)."""
+
+    scan: CoreScan
+    t: float
+    pose: FloatArray | None
+    points: FloatArray | None
+
+
+@dataclass(frozen=True, eq=False)
+class Inputs:
+    """The newest value of every input and its arrival time (s, node clock; ``-inf``: none yet)."""
+
+    joystick: tuple[float, float] = (0.0, 0.0)
+    joystick_t: float = -math.inf
+    scan: ScanInput | None = None
+    pose: FloatArray | None = None
+    velocity: tuple[float, float] | None = None
+    pose_t: float = -math.inf
+    people: tuple[Person, ...] = ()
+    people_t: float = -math.inf
+    goals: FloatArray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class SocialInput:
+    """The people and groups the planner loop perceived (or received), at time ``t`` (s)."""
+
+    people: tuple[Person, ...] = ()
+    groups: tuple[Group, ...] = ()
+    t: float = -math.inf
+
+
+def _classifier(name: str) -> LegClassifier:
+    if name == "rule":
+        return HandTunedRule()
+    if name == "model":
+        return default_classifier()
+    try:
+        return TreeEnsemble.load(Path(name))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"node.classifier: cannot load the leg model {name!r}: {exc}", "node.classifier") from None
+
+
+def _qos(depth: int, reliable: bool, latched: bool = False) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+class AssistNode:
+    """The node (see the module docstring). ``params`` are the file's values; ROS parameter overrides
+    (``--ros-args -p name:=value``, in ``cli_args`` or the context's arguments) replace them and pass
+    the same checks. ``record`` writes a recording there. Call :meth:`start` to start the planner thread
+    and :meth:`close` to stop (it publishes a zero command)."""
+
+    def __init__(
+        self,
+        params: NodeParams | None = None,
+        *,
+        context: Any = None,
+        namespace: str = "",
+        cli_args: Sequence[str] | None = None,
+        record: str | Path | None = None,
+        node_name: str = "wheelchair_assist",
+    ) -> None:
+        self.node: Any = Node(
+            node_name, context=context, namespace=namespace, cli_args=None if cli_args is None else list(cli_args)
+        )
+        self._closed = False
+        try:
+            self.params = self._declare(params if params is not None else NodeParams())
+            self._setup(record)
+        except BaseException:
+            self.node.destroy_node()
+            raise
+
+    # -- parameters ---------------------------------------------------------------------------------
+
+    def _declare(self, params: NodeParams) -> NodeParams:
+        """Declare every parameter (read-only, typed by our checks, not by ROS) and read them back."""
+        desc = ParameterDescriptor(dynamic_typing=True, read_only=True)
+        values: dict[str, Any] = {}
+        for name, value in ros_parameters(params).items():
+            values[name] = self.node.declare_parameter(name, value, desc).value
+        # rclpy keeps the overrides it was given; one that names no parameter is a typo.
+        overrides = getattr(self.node, "_parameter_overrides", {})
+        for name in overrides:
+            if name not in values and name not in _RCLPY_PARAMETERS and not name.startswith("qos_overrides."):
+                exc = unknown_key_error(name, list(values), "")
+                raise ConfigError(f"ROS parameter override: {exc.detail}", exc.key)
+        return params_from_ros(values)
+
+    # -- set-up -------------------------------------------------------------------------------------
+
+    def _setup(self, record: str | Path | None) -> None:
+        cfg = self.params.assistant
+        nc = self.params.node
+        self.cfg = cfg
+        self.ncfg = nc
+        self.assistant = Assistant(cfg, make_planner(nc.planner, cfg), rng=nc.seed)
+        self.assistant.reset(nc.seed)
+        self.perception: PeoplePerception | None = None
+        self.group_detector: GroupDetector | None = None
+        if nc.people_source == "perception":
+            self.perception = PeoplePerception(nc.perception, _classifier(nc.classifier), cfg.social)
+        else:
+            self.group_detector = GroupDetector(nc.perception.groups)
+        self._param_goals = np.asarray(nc.preset_goals, dtype=float).reshape(-1, 3)
+        self._mount = np.asarray(nc.laser_mount, dtype=float)
+        self._clock = self.node.get_clock()
+        self._inputs = Inputs()
+        self._social = SocialInput()
+        self._scan_queue: deque[ScanInput] = deque(maxlen=8)
+        self._scene_key: tuple[object, object] | None = None
+        self._scene: Scene | None = None
+        self._last_step_t = -math.inf
+        self._last_out: AssistOutput | None = None
+        self._stop_reason = ""
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._planner_loop, name="wheelchair_assist_planner", daemon=True)
+        # statistics (see stats.py for which thread writes which)
+        self.joy_stats = InputStats()
+        self.scan_stats = InputStats()
+        self.odom_stats = InputStats()
+        self.people_stats = InputStats()
+        self.goal_stats = InputStats()
+        self.control_meter = RateMeter()
+        self.control_times = DurationStats()
+        self.steps: Counter[str] = Counter()
+        self.dropped_beams = 0
+        self.planner_report = PlannerReport()
+        self.planner_meter = RateMeter()
+        self.planner_times = DurationStats(128)
+        self._last_markers = -math.inf
+        self._last_tree = -math.inf
+
+        t = nc.topics
+        n = self.node
+        sensor = _qos(5, reliable=False)
+        self._cmd_type = TwistStamped if nc.cmd_vel_stamped else Twist
+        self.cmd_pub = n.create_publisher(self._cmd_type, t.cmd_vel, _qos(1, reliable=True))
+        self.state_pub = n.create_publisher(Float64MultiArray, t.state, _qos(5, reliable=False))
+        self.stop_pub = n.create_publisher(String, t.stop_reason, _qos(1, reliable=True, latched=True))
+        self.diag_pub = n.create_publisher(DiagnosticArray, t.diagnostics, _qos(5, reliable=True))
+        self.marker_pub = n.create_publisher(MarkerArray, t.markers, _qos(2, reliable=True))
+        n.create_subscription(Joy, t.joy, self._on_joy, sensor)
+        n.create_subscription(LaserScanMsg, t.scan, self._on_scan, sensor)
+        n.create_subscription(Odometry, t.odom, self._on_odom, sensor)
+        n.create_subscription(PoseArray, t.goals, self._on_goals, _qos(1, reliable=True, latched=True))
+        if nc.people_source == "topic":
+            n.create_subscription(PoseArray, t.people, self._on_people, sensor)
+        self._period = 1.0 / cfg.control_rate_hz
+        n.create_timer(self._period, self._on_control_timer)
+        n.create_timer(1.0 / nc.diagnostics_rate_hz, self._on_diagnostics)
+        self._state_layout = Float64MultiArray().layout
+        self._state_layout.dim = [
+            MultiArrayDimension(label="rows", size=1, stride=len(STATE_FIELDS)),
+            MultiArrayDimension(label=",".join(STATE_FIELDS), size=len(STATE_FIELDS), stride=len(STATE_FIELDS)),
+        ]
+        self.markers = MarkerBuilder(nc.world_frame, 3.0 / nc.markers_rate_hz, 3.0 / nc.tree_rate_hz)
+        self.recorder: Recorder | None = None
+        if record is not None:
+            meta = {
+                "source": "ros",
+                "planner": nc.planner,
+                "assistant_seed": nc.seed,
+                "node": to_mapping(nc),
+                "params": params_to_mapping(self.params),
+            }
+            self.recorder = Recorder(record, cfg, meta)
+
+    # -- lifecycle ----------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Start the planner thread (the control loop runs in whichever executor spins :attr:`node`)."""
+        self._thread.start()
+
+    def close(self) -> None:
+        """Stop the planner thread, publish a zero command, close the recording, destroy the node."""
+        if self._closed:
+            return
+        self._closed = True
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=10.0)
+        try:
+            if self.node.context.ok():
+                self._publish_cmd(0.0, 0.0, self._now())
+                self.stop_pub.publish(String(data="shutdown"))
+                self.cmd_pub.wait_for_all_acked(rclpy.duration.Duration(seconds=0.5))
+        finally:
+            if self.recorder is not None:
+                self.recorder.close()
+            self.node.destroy_node()
+
+    def _now(self) -> float:
+        return float(self._clock.now().nanoseconds) * 1e-9
+
+    # -- inputs (executor thread) -------------------------------------------------------------------
+
+    def _raw(self, topic: str, msgtype: str, msg: Any, t: float) -> None:
+        if self.recorder is not None:
+            self.recorder.write_raw(topic, msgtype, serialize_message(msg), t)
+
+    def _on_joy(self, msg: Any) -> None:
+        now = self._now()
+        st = self.joy_stats
+        st.meter.tick(now)
+        self._raw("/input/joy", "sensor_msgs/msg/Joy", msg, now)
+        if not st.in_order(stamp_seconds(msg.header)):
+            st.reject("out_of_order", "joy stamp older than the previous one")
+            return
+        try:
+            jx, jy = joy_axes(msg.axes, msg.buttons, self.ncfg.joy)
+        except InvalidMessage as exc:
+            st.reject(exc.kind, str(exc))
+            return
+        if not (math.isfinite(jx) and math.isfinite(jy)):
+            # Passed on: the core reads a non-finite stick as at rest (a stop) and reports it.
+            st.reject("joy_values", f"joy axes ({jx}, {jy}) are not finite")
+        self._inputs = dataclasses.replace(self._inputs, joystick=(jx, jy), joystick_t=now)
+        if self.ncfg.control_on_joy:
+            self._control_step(now, "joy")
+
+    def _on_scan(self, msg: Any) -> None:
+        now = self._now()
+        st = self.scan_stats
+        st.meter.tick(now)
+        self._raw("/scan", "sensor_msgs/msg/LaserScan", msg, now)
+        if not st.in_order(stamp_seconds(msg.header)):
+            st.reject("out_of_order", "scan stamp older than the previous one")
+            return
+        try:
+            scan = laser_scan(msg, self._mount, stamp=now)
+        except (InvalidMessage, ValueError) as exc:
+            st.reject(getattr(exc, "kind", "scan_fields"), str(exc))
+            return
+        self.dropped_beams += scan.n_dropped
+        inp = self._inputs
+        pose = None if inp.pose is None else inp.pose.copy()
+        points = None if pose is None else scan.points_in_world(pose)
+        entry = ScanInput(scan, now, pose, points)
+        self._inputs = dataclasses.replace(inp, scan=entry)
+        if self.perception is not None:
+            self._scan_queue.append(entry)
+
+    def _on_odom(self, msg: Any) -> None:
+        now = self._now()
+        st = self.odom_stats
+        st.meter.tick(now)
+        self._raw("/input/odom", "nav_msgs/msg/Odometry", msg, now)
+        if not st.in_order(stamp_seconds(msg.header)):
+            st.reject("out_of_order", "odometry stamp older than the previous one")
+            return
+        try:
+            odom = odometry(msg)
+        except InvalidMessage as exc:
+            st.reject(exc.kind, str(exc))
+            return
+        self._inputs = dataclasses.replace(self._inputs, pose=odom.pose, velocity=odom.velocity, pose_t=now)
+
+    def _on_people(self, msg: Any) -> None:
+        now = self._now()
+        st = self.people_stats
+        st.meter.tick(now)
+        self._raw("/input/people", "geometry_msgs/msg/PoseArray", msg, now)
+        if not st.in_order(stamp_seconds(msg.header)):
+            st.reject("out_of_order", "people stamp older than the previous one")
+            return
+        inp = self._inputs
+        in_chair = msg.header.frame_id == self.ncfg.base_frame
+        if in_chair and inp.pose is None:
+            st.reject("people_frame", "people in the chair frame before the first odometry")
+            return
+        people, bad = people_from_poses(msg.poses, inp.pose if in_chair else None)
+        if bad:
+            st.rejected["people_values"] += bad
+            st.last_error = f"{bad} people with non-finite poses dropped"
+        self._inputs = dataclasses.replace(inp, people=people, people_t=now)
+
+    def _on_goals(self, msg: Any) -> None:
+        now = self._now()
+        self.goal_stats.meter.tick(now)
+        goals = goals_from_poses(msg.poses)
+        if goals.shape[0] < len(msg.poses):
+            self.goal_stats.reject("goal_values", f"{len(msg.poses) - goals.shape[0]} non-finite goals dropped")
+        self._inputs = dataclasses.replace(self._inputs, goals=goals)
+
+    # -- the observation the core gets ---------------------------------------------------------------
+
+    def _observation(self, now: float, inp: Inputs, social: SocialInput) -> Observation:
+        pose = inp.pose if inp.pose is not None else np.zeros(3)
+        points: FloatArray | None = None
+        scan_t = -math.inf
+        if inp.scan is not None:
+            scan_t = inp.scan.t
+            if inp.scan.points is not None:
+                points = inp.scan.points
+            elif inp.pose is not None:
+                points = inp.scan.scan.points_in_world(inp.pose)
+        goals = self._param_goals
+        if inp.goals is not None and inp.goals.shape[0]:
+            goals = np.concatenate([goals, inp.goals], axis=0)
+        return Observation(
+            t=now,
+            pose=pose,
+            joystick=inp.joystick,
+            points=points,
+            people=social.people,
+            groups=social.groups,
+            preset_goals=goals if goals.shape[0] else None,
+            velocity=inp.velocity,
+            joystick_stamp=inp.joystick_t,
+            scan_stamp=scan_t,
+            pose_stamp=inp.pose_t,
+        )
+
+    def _scene_for(self, obs: Observation, inp: Inputs, social: SocialInput) -> Scene:
+        """The checked scene, rebuilt only when the scan or the people changed (the contours are the
+        expensive part, and they change at the scan and planner rates, not at the control rate)."""
+        cacheable = inp.scan is not None and inp.scan.points is not None
+        key = (inp.scan, social)
+        old = self._scene_key
+        if cacheable and self._scene is not None and old is not None and old[0] is key[0] and old[1] is key[1]:
+            return self._scene
+        scene, _ = self.assistant.build_scene(obs)
+        if cacheable:
+            self._scene, self._scene_key = scene, key
+        return scene
+
+    # -- the control loop (executor thread) ---------------------------------------------------------
+
+    def _on_control_timer(self) -> None:
+        now = self._now()
+        if not self.ncfg.control_on_joy or now - self._last_step_t >= 0.999 * self._period:
+            self._control_step(now, "timer")
+
+    def _control_step(self, now: float, trigger: str) -> None:
+        start = time.perf_counter()
+        inp = self._inputs
+        social = self._social
+        obs = self._observation(now, inp, social)
+        out = self.assistant.control(obs, self._scene_for(obs, inp, social))
+        self._publish_cmd(out.v, out.omega, now)
+        self.control_times.add(time.perf_counter() - start)
+        self.control_meter.tick(now)
+        self.steps[trigger] += 1
+        self._last_step_t = now
+        self._last_out = out
+        row = array.array("d")
+        row.frombytes(state_row(obs, out).tobytes())
+        self.state_pub.publish(Float64MultiArray(layout=self._state_layout, data=row))
+        reason = out.stop_reason.value if out.stop_reason is not None else "none"
+        if reason != self._stop_reason:
+            self._stop_reason = reason
+            self.stop_pub.publish(String(data=reason))
+        if self.recorder is not None:
+            self.recorder.write_step(obs, out)
+
+    def _publish_cmd(self, v: float, omega: float, now: float) -> None:
+        msg = self._cmd_type()
+        twist = msg.twist if self.ncfg.cmd_vel_stamped else msg
+        twist.linear.x = float(v)
+        twist.angular.z = float(omega)
+        if self.ncfg.cmd_vel_stamped:
+            sec, nsec = seconds_to_stamp(now)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+            msg.header.frame_id = self.ncfg.base_frame
+        self.cmd_pub.publish(msg)
+
+    # -- the planner loop (its own thread) ----------------------------------------------------------
+
+    def _planner_loop(self) -> None:
+        period = 1.0 / self.cfg.planner_rate_hz
+        next_t = self._now()
+        while not self._stop.is_set():
+            try:
+                self._planner_cycle()
+            except Exception as exc:  # the planner loop must never die: the control loop brakes without plans
+                r = self.planner_report
+                self.planner_report = dataclasses.replace(r, failures=r.failures + 1, last_error=repr(exc))
+            next_t += period
+            now = self._now()
+            if now > next_t + period:
+                r = self.planner_report
+                self.planner_report = dataclasses.replace(r, overruns=r.overruns + 1)
+                next_t = now
+            # Poll the node's clock (it may be simulated time) in short waits that a stop interrupts.
+            while not self._stop.is_set():
+                remaining = next_t - self._now()
+                if remaining <= 0.0:
+                    break
+                self._stop.wait(min(remaining, 0.005))
+
+    def _update_social(self, now: float, inp: Inputs) -> SocialInput:
+        if self.perception is not None:
+            perceived = None
+            while self._scan_queue:
+                entry = self._scan_queue.popleft()
+                pose = entry.pose if entry.pose is not None else inp.pose
+                if pose is None:
+                    continue
+                perceived = self.perception.update(entry.scan, pose, entry.t)
+                t = entry.t
+            if perceived is not None:
+                self._social = SocialInput(perceived.people, perceived.groups, t)
+            return self._social
+        assert self.group_detector is not None
+        fresh = now - inp.people_t <= self.ncfg.people_timeout
+        people = inp.people if fresh else ()
+        current = self._social
+        if people is current.people or (not people and not current.people):
+            return current
+        groups = tuple(self.group_detector.update(now, list(people))) if people else ()
+        self._social = SocialInput(people, groups, inp.people_t)
+        return self._social
+
+    def _planner_cycle(self) -> None:
+        now = self._now()
+        inp = self._inputs
+        social = self._update_social(now, inp)
+        if inp.pose is None:
+            self.planner_report = dataclasses.replace(self.planner_report, status="waiting for odometry")
+            return
+        obs = self._observation(now, inp, social)
+        start = time.perf_counter()
+        out = self.assistant.plan(obs)
+        elapsed = time.perf_counter() - start
+        self.planner_times.add(elapsed)
+        self.planner_meter.tick(now)
+        r = self.planner_report
+        if out.result is not None:
+            status = out.result.status.value
+        else:
+            status = "no goal" if out.intention.goal is None else "not planned"
+        failed = any(f.value == "planner_failed" for f in out.flags)
+        planner = self.assistant.planner
+        self.planner_report = PlannerReport(
+            cycles=r.cycles + 1,
+            status=status,
+            flags=tuple(sorted(f.value for f in out.flags)),
+            last_ms=elapsed * 1e3,
+            tree_size=planner.size if isinstance(planner, RiskRRT) else 0,
+            failures=r.failures + int(failed),
+            overruns=r.overruns,
+            last_error=self.assistant.last_planner_error or r.last_error,
+            people=len(social.people),
+            groups=len(social.groups),
+        )
+        self._publish_markers(now, out.scene, out.intention.goal)
+
+    def _publish_markers(self, now: float, scene: Scene, goal: FloatArray | None) -> None:
+        nc = self.ncfg
+        if now - self._last_markers >= 1.0 / nc.markers_rate_hz:
+            self._last_markers = now
+            stamp = self._clock.now().to_msg()
+            self.marker_pub.publish(self.markers.scene(scene, self.assistant.path, goal, stamp))
+            planner = self.assistant.planner
+            tree_due = now - self._last_tree >= 1.0 / nc.tree_rate_hz
+            if isinstance(planner, RiskRRT) and nc.tree_max_edges > 0 and tree_due:
+                self._last_tree = now
+                self.marker_pub.publish(self.markers.tree(planner.edges(), nc.tree_max_edges, stamp))
+
+    # -- diagnostics (executor thread) --------------------------------------------------------------
+
+    def _input_status(self, name: str, st: InputStats, now: float, timeout: float | None) -> Any:
+        age = st.meter.age(now)
+        rejected = sum(st.rejected.values())
+        level = DiagnosticStatus.OK
+        message = "ok"
+        if st.meter.count == 0:
+            level, message = DiagnosticStatus.WARN, "no message yet"
+        elif timeout is not None and age > timeout:
+            level, message = DiagnosticStatus.WARN, f"stale: last message {age:.2f} s ago"
+        elif rejected:
+            message = f"ok; {rejected} rejected"
+        values = {
+            "received": st.meter.count,
+            "rate_hz": f"{st.meter.rate(now):.2f}",
+            "age_s": f"{age:.3f}" if math.isfinite(age) else "inf",
+            "rejected": rejected,
+            **{f"rejected.{k}": v for k, v in sorted(st.rejected.items())},
+        }
+        if st.last_error:
+            values["last_error"] = st.last_error
+        return self._status(f"wheelchair_assist: input {name}", level, message, values)
+
+    def _status(self, name: str, level: Any, message: str, values: dict[str, object]) -> Any:
+        return DiagnosticStatus(
+            level=level,
+            name=name,
+            message=message,
+            hardware_id=self.node.get_fully_qualified_name(),
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
+        )
+
+    def diagnostics(self) -> Any:
+        """The current ``DiagnosticArray``: one status per input, the control loop and the planner loop."""
+        now = self._now()
+        safety = self.cfg.safety
+        arr = DiagnosticArray()
+        arr.header.stamp = self._clock.now().to_msg()
+        statuses = [
+            self._input_status("joy", self.joy_stats, now, safety.joystick_timeout),
+            self._input_status("scan", self.scan_stats, now, safety.scan_timeout),
+            self._input_status("odom", self.odom_stats, now, safety.pose_timeout),
+        ]
+        if self.ncfg.people_source == "topic":
+            statuses.append(self._input_status("people", self.people_stats, now, self.ncfg.people_timeout))
+        out = self._last_out
+        ctrl: dict[str, object] = {
+            "steps": self.control_meter.count,
+            "rate_hz": f"{self.control_meter.rate(now):.2f}",
+            "steps_on_joy": self.steps["joy"],
+            "steps_on_timer": self.steps["timer"],
+            "step_p50_ms": f"{self.control_times.percentile_ms(50):.3f}",
+            "step_p99_ms": f"{self.control_times.percentile_ms(99):.3f}",
+            "step_max_ms": f"{self.control_times.max_ms():.3f}",
+            "stop_reason": self._stop_reason or "none",
+            "dropped_beams": self.dropped_beams,
+        }
+        if out is not None:
+            ctrl.update(
+                v=f"{out.v:.3f}",
+                omega=f"{out.omega:.3f}",
+                alpha_v=f"{out.alpha_v:.3f}",
+                alpha_omega=f"{out.alpha_omega:.3f}",
+                d_A=f"{out.d_A:.3f}",
+                flags=",".join(sorted(f.value for f in out.flags)),
+            )
+        for k, v in sorted(dict(self.assistant.rejected).items()):
+            ctrl[f"core_rejected.{k}"] = v
+        stopped = self._stop_reason not in ("", "none")
+        statuses.append(
+            self._status(
+                "wheelchair_assist: control",
+                DiagnosticStatus.WARN if stopped else DiagnosticStatus.OK,
+                f"stopped: {self._stop_reason}" if stopped else "driving",
+                ctrl,
+            )
+        )
+        r = self.planner_report
+        plan_level = DiagnosticStatus.OK
+        if not self._thread.is_alive() and not self._closed and self._thread.ident is not None:
+            plan_level = DiagnosticStatus.ERROR
+        elif "no_plan" in r.flags or "planner_failed" in r.flags:
+            plan_level = DiagnosticStatus.WARN
+        statuses.append(
+            self._status(
+                "wheelchair_assist: planner",
+                plan_level,
+                r.status,
+                {
+                    "planner": self.ncfg.planner,
+                    "cycles": r.cycles,
+                    "rate_hz": f"{self.planner_meter.rate(now):.2f}",
+                    "cycle_last_ms": f"{r.last_ms:.2f}",
+                    "cycle_p50_ms": f"{self.planner_times.percentile_ms(50):.2f}",
+                    "cycle_max_ms": f"{self.planner_times.max_ms():.2f}",
+                    "tree_size": r.tree_size,
+                    "failures": r.failures,
+                    "overruns": r.overruns,
+                    "flags": ",".join(r.flags),
+                    "people": r.people,
+                    "groups": r.groups,
+                    "people_source": self.ncfg.people_source,
+                    "last_error": r.last_error,
+                },
+            )
+        )
+        arr.status = statuses
+        return arr
+
+    def _on_diagnostics(self) -> None:
+        self.diag_pub.publish(self.diagnostics())
+
+
+def run_node(params_path: str | Path | None, record: str | Path | None, ros_args: Sequence[str] = ()) -> int:
+    """``wheelchair-assist ros``: run the node until SIGINT or SIGTERM, then publish a zero command."""
+    params = load_params(params_path)
+    args = ["wheelchair-assist", "--ros-args", *ros_args] if ros_args else None
+    # Our own signal handling: rclpy's would shut the context down before the zero command could go out.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    switch = sys.getswitchinterval()
+    node: AssistNode | None = None
+    executor = SingleThreadedExecutor()
+    try:
+        node = AssistNode(params, record=record)
+        sys.setswitchinterval(node.ncfg.switch_interval_s)
+        executor.add_node(node.node)
+        node.start()
+        log = node.node.get_logger()
+        log.info(
+            f"wheelchair_assist: control {node.cfg.control_rate_hz:g} Hz, planner {node.ncfg.planner} "
+            f"{node.cfg.planner_rate_hz:g} Hz, policy {node.cfg.sharing.policy}, people from {node.ncfg.people_source}"
+        )
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        if node is not None:
+            node.close()
+        executor.shutdown()
+        rclpy.try_shutdown()
+        sys.setswitchinterval(switch)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return 0
+
+
+__all__ = ["AssistNode", "Inputs", "ScanInput", "SocialInput", "run_node"]

@@ -1,0 +1,365 @@
+"""The node's parameters: the core's :class:`~wheelchair_assist.config.AssistantConfig` (the same names and
+checks as ``check-config`` files) plus the node's own section ``node:``, and their ROS 2 parameter form.
+
+A parameter file is a core configuration file with one more top-level key::
+
+    chair: {v_max: 0.8}
+    sharing: {policy: proposed}
+    control_rate_hz: 50          # the node's two loops (defaults 50 and 10 Hz for the node)
+    planner_rate_hz: 10
+    node:
+      topics: {joy: /joy}
+      joy: {deadman_button: 4}
+      laser_mount: [0.3, 0.0, 0.0]
+
+Every leaf is also a ROS 2 parameter named by its dotted path (``chair.v_max``,
+``node.topics.joy``, ``node.perception.legs.pair_distance``), so ``ros2 param get`` and
+``--ros-args -p chair.v_max:=0.8`` work. Whichever way a value comes, it passes through the same
+:func:`~wheelchair_assist.config.from_mapping` checks. This module does not import rclpy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import types
+import typing
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin
+
+from ..config import AssistantConfig, ConfigError, from_mapping, read_yaml, to_mapping, unknown_key_error
+from ..perception.config import PerceptionConfig
+from ..planning import planner_names
+from ..sim import World
+
+#: The node runs its loops faster than the simulator's defaults unless the file says otherwise.
+NODE_RATES = {"control_rate_hz": 50.0, "planner_rate_hz": 10.0}
+
+
+def _name_ok(value: object, key: str) -> None:
+    if not isinstance(value, str) or not value or any(c.isspace() for c in value):
+        raise ConfigError(f"{key} must be a non-empty topic or frame name without spaces, got {value!r}", key)
+
+
+def _rate(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0.0):
+            raise ConfigError(f"{name} must be a rate > 0 (Hz), got {v!r}", name)
+
+
+@dataclass(frozen=True)
+class TopicsConfig:
+    """Topic names, relative to the node's namespace unless they start with ``/``."""
+
+    joy: str = "joy"
+    scan: str = "scan"
+    odom: str = "odom"
+    people: str = "people"
+    goals: str = "preset_goals"
+    cmd_vel: str = "cmd_vel"
+    state: str = "assistance/state"
+    stop_reason: str = "assistance/stop_reason"
+    markers: str = "assistance/markers"
+    diagnostics: str = "/diagnostics"
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _name_ok(getattr(self, f.name), f.name)
+
+
+@dataclass(frozen=True)
+class JoyConfig:
+    """``sensor_msgs/Joy`` to the core's axes. ROS joysticks report ``axes[axis_x]`` positive to the
+    *left* and ``axes[axis_y]`` positive forward (REP 103 style); the core's ``jx`` is positive to the right,
+    so ``jx = -axes[axis_x]`` (``invert_x`` flips it, ``invert_y`` flips ``jy``). Defaults fit a Logitech
+    F310 (X mode) with the ROS ``joy`` driver: the left stick, axes 0 and 1. ``deadman_button`` >= 0 makes
+    that button a dead man's switch (F310: 4, the left bumper): released, the stick reads as at rest."""
+
+    axis_x: int = 0
+    axis_y: int = 1
+    invert_x: bool = False
+    invert_y: bool = False
+    deadman_button: int = -1
+
+    def __post_init__(self) -> None:
+        for name in ("axis_x", "axis_y", "deadman_button"):
+            v = getattr(self, name)
+            low = -1 if name == "deadman_button" else 0
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ConfigError(f"{name} must be a whole number >= {low}, got {v!r}", name)
+        if self.axis_x == self.axis_y:
+            raise ConfigError(f"axis_x and axis_y must differ, both are {self.axis_x}", "axis_y")
+
+
+PeopleSource = Literal["perception", "topic"]
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """The node's own parameters (times in s, rates in Hz, poses ``[x (m), y (m), theta (rad)]``).
+
+    - ``world_frame``: the odometry frame, in which the core works and the markers are drawn;
+      ``base_frame``: the chair's frame (``TwistStamped`` and people given in the chair frame).
+    - ``laser_mount``: the laser's pose in ``base_frame`` (no tf lookup: the wheels on PyPI have no tf2).
+    - ``people_source``: ``perception`` runs the project's leg detector and tracker on the scan;
+      ``topic`` takes ``geometry_msgs/PoseArray`` on ``topics.people`` from an external tracker (poses
+      in ``world_frame``, or in ``base_frame`` when the header says so); people older than
+      ``people_timeout`` are forgotten.
+    - ``classifier``: the leg classifier of ``perception``: ``rule`` (the hand-tuned rule, the default: the
+      shipped learned model finds few legs with lasers other than the one it was trained on), ``model``
+      (the shipped tree model) or a path to an ``.npz`` model.
+    - ``planner``: a planner name of the planner table; ``seed`` seeds the short-term goals and the planner.
+    - ``control_on_joy``: each joystick message runs a control step at once (the lowest latency); the
+      control timer then only runs the steps that no joystick message triggered within its period.
+    - ``cmd_vel_stamped``: publish ``geometry_msgs/TwistStamped`` instead of ``Twist``.
+    - ``preset_goals``: pre-set goals as a flat list ``[x, y, theta, x, y, theta, ...]`` in ``world_frame``
+      (more can come on ``topics.goals``).
+    - ``markers_rate_hz`` / ``tree_rate_hz``: RViz markers and the (throttled) planner tree, at most
+      ``tree_max_edges`` edges.
+    - ``switch_interval_s``: the interpreter's thread switch interval in the node's process: the planner
+      thread holds the interpreter for at most this long before the control loop may run.
+    """
+
+    topics: TopicsConfig = field(default_factory=TopicsConfig)
+    joy: JoyConfig = field(default_factory=JoyConfig)
+    world_frame: str = "odom"
+    base_frame: str = "base_link"
+    laser_mount: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    people_source: PeopleSource = "perception"
+    people_timeout: float = 1.0
+    classifier: str = "rule"
+    planner: str = "riskrrt"
+    seed: int = 0
+    control_on_joy: bool = True
+    cmd_vel_stamped: bool = False
+    preset_goals: tuple[float, ...] = ()
+    markers_rate_hz: float = 5.0
+    tree_rate_hz: float = 1.0
+    tree_max_edges: int = 1500
+    diagnostics_rate_hz: float = 1.0
+    switch_interval_s: float = 0.0005
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+
+    def __post_init__(self) -> None:
+        _name_ok(self.world_frame, "world_frame")
+        _name_ok(self.base_frame, "base_frame")
+        if not all(math.isfinite(v) for v in self.laser_mount):
+            raise ConfigError(f"laser_mount must be finite [x, y, theta], got {list(self.laser_mount)}", "laser_mount")
+        if self.people_source not in ("perception", "topic"):
+            raise ConfigError(f"people_source must be perception or topic, got {self.people_source!r}", "people_source")
+        if self.classifier not in ("rule", "model") and not self.classifier.endswith(".npz"):
+            raise ConfigError(
+                f"classifier must be rule, model or a path to an .npz model, got {self.classifier!r}", "classifier"
+            )
+        names = planner_names()
+        if self.planner not in names:
+            hint = difflib.get_close_matches(str(self.planner), names, n=1)
+            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ConfigError(f"planner must be one of {', '.join(names)}; got {self.planner!r}{extra}", "planner")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed must be a whole number >= 0, got {self.seed!r}", "seed")
+        if len(self.preset_goals) % 3 != 0 or not all(math.isfinite(v) for v in self.preset_goals):
+            raise ConfigError(
+                f"preset_goals must be finite [x, y, theta] triples, got {len(self.preset_goals)} values",
+                "preset_goals",
+            )
+        _rate(self, "markers_rate_hz", "tree_rate_hz", "diagnostics_rate_hz")
+        for name in ("people_timeout", "switch_interval_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0.0):
+                raise ConfigError(f"{name} must be > 0 (s), got {v!r}", name)
+        if isinstance(self.tree_max_edges, bool) or not isinstance(self.tree_max_edges, int) or self.tree_max_edges < 0:
+            raise ConfigError(
+                f"tree_max_edges must be a whole number >= 0, got {self.tree_max_edges!r}", "tree_max_edges"
+            )
+
+
+@dataclass(frozen=True)
+class NodeParams:
+    """Everything the node needs: the core's configuration and the node's own."""
+
+    assistant: AssistantConfig = field(default_factory=lambda: params_from_mapping({}).assistant)
+    node: NodeConfig = field(default_factory=NodeConfig)
+
+
+def params_from_mapping(data: Any, source: str = "") -> NodeParams:
+    """Check a parameter mapping (the file's layout, see the module docstring) into :class:`NodeParams`.
+
+    Unknown keys are rejected with a "did you mean"; every error names ``source`` and the dotted key.
+    """
+    prefix = f"{source}: " if source else ""
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{prefix}expected a mapping of keys to values, got {type(data).__name__}")
+    allowed = [f.name for f in dataclasses.fields(AssistantConfig)] + ["node"]
+    core: dict[str, Any] = dict(NODE_RATES)
+    node: Any = {}
+    for key, value in data.items():
+        if key == "node":
+            node = {} if value is None else value
+        elif isinstance(key, str) and key in allowed:
+            core[key] = value
+        else:
+            exc = unknown_key_error(str(key), allowed, "")
+            raise ConfigError(prefix + exc.detail, exc.key) from None
+    assistant = from_mapping(AssistantConfig, core, source=source)
+    try:
+        node_cfg = from_mapping(NodeConfig, node)
+    except ConfigError as exc:
+        key = f"node.{exc.key}" if exc.key else "node"
+        detail = exc.detail.replace(repr(exc.key), repr(key)) if exc.key else exc.detail
+        if exc.key and detail.startswith(exc.key):
+            detail = key + detail[len(exc.key) :]
+        raise ConfigError(prefix + detail, key) from None
+    return NodeParams(assistant, node_cfg)
+
+
+def load_params(path: str | Path | None) -> NodeParams:
+    """Read a parameter file (``None``: the defaults)."""
+    if path is None:
+        return params_from_mapping({})
+    return params_from_mapping(read_yaml(path), source=str(path))
+
+
+def params_to_mapping(params: NodeParams) -> dict[str, Any]:
+    """The file layout of ``params`` (core keys at the top, the node's under ``node``)."""
+    out: dict[str, Any] = to_mapping(params.assistant)
+    out["node"] = to_mapping(params.node)
+    return out
+
+
+def scenario_params(world: World, policy: str | None = None, people_topic: bool = False) -> dict[str, Any]:
+    """The node's parameter file (mapping) for a simulated scenario: its assistant configuration (and
+    sharing policy), its laser mount, the people source and the planner. The pre-set goals are not in it:
+    ``ros-sim`` publishes them on ``preset_goals``."""
+    cfg = world.assistant if policy is None else world.assistant.with_policy(policy)
+    out: dict[str, Any] = to_mapping(cfg)
+    out["node"] = {
+        "laser_mount": [float(v) for v in world.laser.mount],
+        "people_source": "topic" if people_topic else "perception",
+        "planner": world.planner if world.planner is not None else "riskrrt",
+    }
+    return out
+
+
+# --------------------------------------------------------------------------------------------------
+# ROS 2 parameters: one per leaf, named by its dotted path
+
+
+def _is_optional(tp: Any) -> tuple[bool, Any]:
+    if get_origin(tp) in (typing.Union, types.UnionType):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        if len(args) == 1 and len(get_args(tp)) == 2:
+            return True, args[0]
+    return False, tp
+
+
+def _is_pairs(tp: Any) -> bool:
+    """``tuple[tuple[float, float], ...]``: stored as a flat list in a ROS parameter."""
+    if get_origin(tp) is not tuple:
+        return False
+    args = get_args(tp)
+    return len(args) == 2 and args[1] is Ellipsis and get_origin(args[0]) is tuple
+
+
+def _leaves(cls: type, prefix: str) -> Iterator[tuple[str, Any]]:
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+            yield from _leaves(tp, name + ".")
+        else:
+            yield name, tp
+
+
+def parameter_types() -> dict[str, Any]:
+    """Every ROS parameter name of the node and the type of its value in the file layout."""
+    out = dict(_leaves(AssistantConfig, ""))
+    out.update(_leaves(NodeConfig, "node."))
+    return out
+
+
+def _get(mapping: Mapping[str, Any], dotted: str) -> Any:
+    value: Any = mapping
+    for part in dotted.split("."):
+        value = value[part]
+    return value
+
+
+def _set(mapping: dict[str, Any], dotted: str, value: Any) -> None:
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        mapping = mapping.setdefault(part, {})
+    mapping[parts[-1]] = value
+
+
+def to_ros_value(value: Any, tp: Any) -> Any:
+    """A file-layout value as a ROS parameter value: lists for tuples, a flat list for point lists, ``None``
+    kept (declared with dynamic typing)."""
+    _, inner = _is_optional(tp)
+    if value is None:
+        return [] if _is_pairs(inner) else None
+    if _is_pairs(inner):
+        return [float(c) for pair in value for c in pair]
+    if isinstance(value, list | tuple):
+        return [float(v) for v in value] if value and all(isinstance(v, int | float) for v in value) else list(value)
+    return value
+
+
+def from_ros_value(value: Any, tp: Any) -> Any:
+    """The inverse of :func:`to_ros_value` (types are checked afterwards by ``from_mapping``)."""
+    optional, inner = _is_optional(tp)
+    if _is_pairs(inner):
+        flat = list(value) if value is not None else []
+        if not flat and optional:
+            return None
+        if len(flat) % 2:
+            return flat  # an odd count: from_mapping names the key and what it expected
+        return [[flat[i], flat[i + 1]] for i in range(0, len(flat), 2)]
+    if isinstance(value, list | tuple):
+        return list(value)
+    return value
+
+
+def ros_parameters(params: NodeParams) -> dict[str, Any]:
+    """Every ROS parameter of the node with its value (dotted names, see the module docstring)."""
+    mapping = params_to_mapping(params)
+    return {name: to_ros_value(_get(mapping, name), tp) for name, tp in parameter_types().items()}
+
+
+def params_from_ros(values: Mapping[str, Any], source: str = "ROS parameters") -> NodeParams:
+    """Rebuild and check :class:`NodeParams` from ROS parameter values (every name of
+    :func:`parameter_types`; others are rejected with a "did you mean")."""
+    types_ = parameter_types()
+    mapping: dict[str, Any] = {}
+    for name, value in values.items():
+        if name not in types_:
+            exc = unknown_key_error(name, list(types_), "")
+            raise ConfigError(f"{source}: {exc.detail}", exc.key)
+        _set(mapping, name, from_ros_value(value, types_[name]))
+    return params_from_mapping(mapping, source=source)
+
+
+__all__ = [
+    "NODE_RATES",
+    "JoyConfig",
+    "NodeConfig",
+    "NodeParams",
+    "PeopleSource",
+    "TopicsConfig",
+    "from_ros_value",
+    "load_params",
+    "parameter_types",
+    "params_from_mapping",
+    "params_from_ros",
+    "params_to_mapping",
+    "ros_parameters",
+    "scenario_params",
+    "to_ros_value",
+]
