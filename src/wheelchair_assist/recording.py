@@ -241,6 +241,8 @@ class Recorder:
 
     def _header(self, t: float, frame: str) -> Any:
         ts = self._ts.types
+        if not math.isfinite(t):
+            t = 0.0  # an input never received (stamp -inf in the state row): no time to give the header
         sec = math.floor(t)
         return ts["std_msgs/msg/Header"](
             stamp=ts["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=round((t - sec) * 1e9) % 1_000_000_000),

@@ -226,6 +226,9 @@ class AssistNode:
         self.control_times = DurationStats()
         self.steps: Counter[str] = Counter()
         self.dropped_beams = 0
+        self.control_errors = 0
+        self.recording_errors = 0
+        self.last_control_error = ""
         self.planner_report = PlannerReport()
         self.planner_meter = RateMeter()
         self.planner_times = DurationStats(128)
@@ -237,7 +240,7 @@ class AssistNode:
         sensor = _qos(5, reliable=False)
         self._cmd_type = TwistStamped if nc.cmd_vel_stamped else Twist
         self.cmd_pub = n.create_publisher(self._cmd_type, t.cmd_vel, _qos(1, reliable=True))
-        self.state_pub = n.create_publisher(Float64MultiArray, t.state, _qos(5, reliable=False))
+        self.state_pub = n.create_publisher(Float64MultiArray, t.state, _qos(10, reliable=True))
         self.stop_pub = n.create_publisher(String, t.stop_reason, _qos(1, reliable=True, latched=True))
         self.diag_pub = n.create_publisher(DiagnosticArray, t.diagnostics, _qos(5, reliable=True))
         self.marker_pub = n.create_publisher(MarkerArray, t.markers, _qos(2, reliable=True))
@@ -298,7 +301,11 @@ class AssistNode:
 
     def _raw(self, topic: str, msgtype: str, msg: Any, t: float) -> None:
         if self.recorder is not None:
-            self.recorder.write_raw(topic, msgtype, serialize_message(msg), t)
+            try:
+                self.recorder.write_raw(topic, msgtype, serialize_message(msg), t)
+            except Exception as exc:  # recording is a by-product: it never stops the node
+                self.recording_errors += 1
+                self.last_control_error = f"recording: {exc!r}"
 
     def _on_joy(self, msg: Any) -> None:
         now = self._now()
@@ -434,6 +441,14 @@ class AssistNode:
             self._control_step(now, "timer")
 
     def _control_step(self, now: float, trigger: str) -> None:
+        try:
+            self._control(now, trigger)
+        except Exception as exc:  # never let a fault end the loop: stop the chair and report it
+            self.control_errors += 1
+            self.last_control_error = repr(exc)
+            self._publish_cmd(0.0, 0.0, now)
+
+    def _control(self, now: float, trigger: str) -> None:
         start = time.perf_counter()
         inp = self._inputs
         social = self._social
@@ -453,7 +468,11 @@ class AssistNode:
             self._stop_reason = reason
             self.stop_pub.publish(String(data=reason))
         if self.recorder is not None:
-            self.recorder.write_step(obs, out)
+            try:
+                self.recorder.write_step(obs, out)
+            except Exception as exc:  # a full disk must not stop the chair's control
+                self.recording_errors += 1
+                self.last_control_error = f"recording: {exc!r}"
 
     def _publish_cmd(self, v: float, omega: float, now: float) -> None:
         msg = self._cmd_type()
@@ -616,7 +635,11 @@ class AssistNode:
             "step_max_ms": f"{self.control_times.max_ms():.3f}",
             "stop_reason": self._stop_reason or "none",
             "dropped_beams": self.dropped_beams,
+            "errors": self.control_errors,
+            "recording_errors": self.recording_errors,
         }
+        if self.last_control_error:
+            ctrl["last_error"] = self.last_control_error
         if out is not None:
             ctrl.update(
                 v=f"{out.v:.3f}",
@@ -629,10 +652,13 @@ class AssistNode:
         for k, v in sorted(dict(self.assistant.rejected).items()):
             ctrl[f"core_rejected.{k}"] = v
         stopped = self._stop_reason not in ("", "none")
+        level = DiagnosticStatus.WARN if stopped else DiagnosticStatus.OK
+        if self.control_errors:
+            level = DiagnosticStatus.ERROR
         statuses.append(
             self._status(
                 "wheelchair_assist: control",
-                DiagnosticStatus.WARN if stopped else DiagnosticStatus.OK,
+                level,
                 f"stopped: {self._stop_reason}" if stopped else "driving",
                 ctrl,
             )
