@@ -4,13 +4,13 @@ command out, with the safety rules of DESIGN 11, diagnostics, parameters, marker
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+
 from ros_support import Rig, domain_id, require_ros, scan_ranges
 
 require_ros()
@@ -208,10 +208,8 @@ def test_twist_stamped_is_selectable(rig: Any) -> None:
 
 
 def test_parameters_are_ros_parameters_with_the_core_checks(rig: Any) -> None:
-    r = rig(
-        {"chair": {"v_max": 0.9}},
-        cli_args=["--ros-args", "-p", "sharing.policy:=uniform", "-p", "node.joy.deadman_button:=4"],
-    )
+    overrides = ["--ros-args", "-p", "sharing.policy:=uniform", "-p", "node.joy.deadman_button:=4"]
+    r = rig({"chair": {"v_max": 0.9}}, cli_args=overrides)
     cfg = r.assist.params
     assert cfg.assistant.chair.v_max == 0.9  # from the file
     assert cfg.assistant.sharing.policy == "uniform"  # from the ROS override
@@ -297,4 +295,3 @@ def test_a_recording_reads_back_and_reruns(rig: Any, tmp_path: Path) -> None:
     # Both ran the same core on the same inputs; only the planner's timing differs (it ran in its own thread).
     assert report.max_dv < 0.2 and report.stop_mismatches <= 2
     assert "steps re-run" in report.render()
-    time.sleep(0.0)
