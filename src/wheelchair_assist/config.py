@@ -495,9 +495,12 @@ def from_mapping(cls: type[T], data: Any, *, source: str = "") -> T:
     try:
         return _from_mapping(cls, data, "")
     except ConfigError as exc:
+        detail = exc.detail
+        if exc.key and exc.key not in detail:
+            detail = f"{exc.key}: {detail}"  # a type error says what it expected, not where
         if source:
-            raise ConfigError(f"{source}: {exc.detail}", exc.key) from None
-        raise
+            raise ConfigError(f"{source}: {detail}", exc.key) from None
+        raise ConfigError(detail, exc.key) from None
 
 
 def read_yaml(path: str | Path) -> Any:

@@ -1,0 +1,78 @@
+"""The whole loop over real DDS on one machine: ``wheelchair-assist ros`` (the node) and ``wheelchair-assist
+ros-sim`` (the simulated chair, laser and user), two processes, simulated time at a few times real time."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from ros_support import cli, domain_id, namespace, require_ros
+
+require_ros()
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+DOMAIN = domain_id(__name__)
+
+
+def _stop(proc: subprocess.Popen[str], timeout: float = 15.0) -> tuple[int, str, str]:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    return proc.returncode, out, err
+
+
+def test_ros_sim_drives_corridor_group_to_the_meeting_point(tmp_path: Path) -> None:
+    params = tmp_path / "corridor_group.yaml"
+    report = tmp_path / "report.json"
+    ns = namespace()
+    ros_args = ["--ros-args", "-r", f"__ns:={ns}"]
+    write = cli(["ros-sim", "corridor_group", "--write-params", str(params), "--policy", "proposed"], DOMAIN)
+    assert write.wait(timeout=60) == 0, write.communicate()
+    record = tmp_path / "run.mcap"
+    node = cli(["ros", "--params", str(params), "--record", str(record), *ros_args, "-p", "use_sim_time:=true"], DOMAIN)
+    try:
+        sim_args = ["ros-sim", "corridor_group", "--rate", "3", "--json", str(report), "--wait", "30", *ros_args]
+        sim = cli(sim_args, DOMAIN)
+        try:
+            out, err = sim.communicate(timeout=90)
+        except subprocess.TimeoutExpired:
+            sim.kill()
+            out, err = sim.communicate()
+            pytest.fail(f"ros-sim did not finish: {out}\n{err}")
+        assert sim.returncode == 0, f"{out}\n{err}"
+    finally:
+        code, _, node_err = _stop(node)
+    assert code == 0, node_err
+    r = json.loads(report.read_text())
+    # The paper's experiment (DESIGN 10) over ROS: the right-weak user reaches the group's meeting point with
+    # the proposed sharing, with no collision and no entry into a personal or group space.
+    assert r["outcome"] == "success", r
+    assert r["collisions"] == 0 and r["encroachments"] == 0, r
+    assert r["goal_distance"] <= 0.6 + 1e-9
+    assert 15.0 < r["duration"] < 60.0
+    # The node answered nearly every step over DDS (the first steps come before its first command).
+    assert r["steps_without_command"] <= 0.05 * r["steps"], r
+    assert r["commands"] >= r["steps"] * 0.95
+    assert "success" in out
+    # The node recorded the run: one state row per control step, the scans as received.
+    from wheelchair_assist.recording import read_recording
+
+    rec = read_recording(record)
+    assert rec.state.shape[0] >= r["steps"] * 0.9
+    assert len(rec.messages["/scan"]) >= r["steps"] // 2 - 5
+    assert rec.column("alpha_omega").max() > 0.5  # the assistance was there at the corner
+
+
+def test_ros_sim_says_when_no_node_answers(tmp_path: Path) -> None:
+    sim = cli(["ros-sim", "corridor_group", "--wait", "1", "--ros-args", "-r", f"__ns:={namespace()}"], DOMAIN)
+    _, err = sim.communicate(timeout=60)
+    assert sim.returncode == 1
+    assert "no node publishes" in err and "use_sim_time" in err
