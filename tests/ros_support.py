@@ -111,7 +111,10 @@ class Rig:
         self.ctx = Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         if params is None or isinstance(params, dict):
-            params = params_from_mapping(params or {})
+            # The slow loop in a thread unless a test asks for its process: a process per test costs a second.
+            mapping = dict(params or {})
+            mapping["node"] = {"planner_process": False, **mapping.get("node", {})}
+            params = params_from_mapping(mapping)
         try:
             self.assist = AssistNode(params, context=self.ctx, namespace=self.ns, cli_args=cli_args, record=record)
         except BaseException:

@@ -210,3 +210,30 @@ def test_fuzzed_steps_stay_within_limits(
         if prev == (0.0, 0.0) and out.stop_reason is not None:
             assert (out.v, out.omega) == (0.0, 0.0)
         prev = (out.v, out.omega)
+
+
+def test_a_plan_made_elsewhere_is_tracked_as_its_own() -> None:
+    """use_plan: an assistant that only runs the fast loop, fed with another's plans (a planner process),
+    gives the same commands as the one that planned."""
+    from wheelchair_assist.planning import make_planner
+
+    planner_side = Assistant(CFG, make_planner("riskrrt", CFG), rng=3)
+    control_side = Assistant(CFG, None, rng=99)
+    walls = np.array([[-5.0, 1.2, 20.0, 1.2], [-5.0, -1.2, 20.0, -1.2]])
+    pose = np.zeros(3)
+    for k in range(60):
+        obs = Observation(k * DT, pose.copy(), (0.2, 0.8), segments=walls, people=[Person(4.0, -0.5, math.pi)])
+        if k % 4 == 0:
+            planner_side.plan(obs)
+            control_side.use_plan(planner_side.plan_state())
+        a, b = planner_side.control(obs), control_side.control(obs)
+        assert (a.v, a.omega, a.alpha_v, a.alpha_omega, a.confidence) == (
+            b.v,
+            b.omega,
+            b.alpha_v,
+            b.alpha_omega,
+            b.confidence,
+        )
+        assert a.flags == b.flags and a.path is b.path
+        pose = pose + DT * np.array([a.v * math.cos(pose[2]), a.v * math.sin(pose[2]), a.omega])
+    assert planner_side.path is not None and a.v > 0.3

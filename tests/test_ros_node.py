@@ -4,6 +4,7 @@ command out, with the safety rules of DESIGN 11, diagnostics, parameters, marker
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -64,6 +65,21 @@ def test_joy_scan_odom_give_a_command_within_the_limits(rig: Any) -> None:
     # cmd_vel carries the same values as the state rows.
     assert r.cmds and all(abs(c[1]) <= chair.v_max + 1e-9 for c in r.cmds)
     assert r.status("control")["stop_reason"] == "none"
+
+
+def test_the_planner_process_plans_for_the_control_loop(rig: Any) -> None:
+    r = rig({"node": {"planner_process": True}})
+    worker = r.assist._worker
+    assert worker is not None and worker.pid is not None and worker.pid != os.getpid()
+    r.axes = [0.0, 0.8]
+    r.ranges = scan_ranges(wall_ahead=2.0)[0]
+    # Plans come back from the other process: the assistance's share (v_r) is tracked and blended.
+    assert r.wait_until(lambda: r.assist.planner_report.cycles >= 5, 8.0)
+    assert r.wait_until(lambda: len(r.states) > 0 and abs(r.state_column("v_r")[-1]) > 0.05, 4.0)
+    assert r.assist.assistant.path is not None
+    assert r.status("planner")["rate_hz"] != "0.00"
+    r.close()
+    assert not worker.process.is_alive()
 
 
 def test_stick_at_rest_gives_exactly_zero(rig: Any) -> None:

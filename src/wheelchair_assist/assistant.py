@@ -134,6 +134,16 @@ class PlanOutput:
     scene: Scene
 
 
+@dataclass(frozen=True, eq=False)
+class PlanState:
+    """What the slow loop hands to the fast one: the path to track, the short-term goal estimate and the
+    plan's flags (:meth:`Assistant.plan_state`, :meth:`Assistant.use_plan`)."""
+
+    path: TimedPath | None
+    intention: IntentionEstimate
+    flags: frozenset[Flag]
+
+
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
     if points is None:
         return np.zeros((0, width)), 0
@@ -223,6 +233,18 @@ class Assistant:
     @property
     def path(self) -> TimedPath | None:
         return self._path
+
+    def plan_state(self) -> PlanState:
+        """The result of the last :meth:`plan`, as :meth:`control` uses it."""
+        return PlanState(self._path, self.intention.last, self._plan_flags)
+
+    def use_plan(self, state: PlanState) -> None:
+        """Track a plan made by another assistant with the same configuration, for instance one whose
+        :meth:`plan` runs in another process so that the fast loop never shares an interpreter with the
+        planner. :meth:`control` then behaves as if this assistant had made that plan."""
+        self._path = state.path
+        self._plan_flags = state.flags
+        self.intention.adopt(state.intention)
 
     @property
     def scene(self) -> Scene:
@@ -487,4 +509,4 @@ def _with_flags(out: AssistOutput, flags: set[Flag]) -> AssistOutput:
     )
 
 
-__all__ = ["STOP_FLAGS", "AssistOutput", "Assistant", "Flag", "Observation", "PlanOutput"]
+__all__ = ["STOP_FLAGS", "AssistOutput", "Assistant", "Flag", "Observation", "PlanOutput", "PlanState"]

@@ -185,6 +185,11 @@ class IntentionEstimator:
     def last(self) -> IntentionEstimate:
         return self._last
 
+    def adopt(self, estimate: IntentionEstimate) -> None:
+        """Report ``estimate`` as the last one: the goal estimated by another estimator (for an assistant
+        whose slow loop runs elsewhere, see ``Assistant.use_plan``)."""
+        self._last = estimate
+
     def update(
         self,
         pose: FloatArray,

@@ -15,6 +15,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "planner": ("wheelchair_assist.bench.planner", "RiskRRT vs OMPL control RRT: nodes/s, time to goal, cycle cost"),
     "sim": ("wheelchair_assist.bench.sim", "simulator steps/s (chair, 683-beam laser, 10 people) vs IR-SIM"),
     "socialforce": ("wheelchair_assist.bench.socialforce", "social-force step, 10/50/200 people, vs PySocialForce"),
+    "ros": ("wheelchair_assist.bench.ros", "joy -> cmd_vel latency through the ROS 2 node over DDS, planner busy"),
 }
 
 

@@ -1,23 +1,26 @@
 """The ROS 2 node: joystick, laser and odometry in, the blended velocity out (``wheelchair-assist ros``).
 
 The node converts messages to the core's values (:mod:`.convert`) and calls the core; it plans nothing
-itself. Two loops share one :class:`~wheelchair_assist.assistant.Assistant`:
+itself. Two loops:
 
 - **control** (``control_rate_hz``, 50 Hz by default), in the executor's thread: each joystick message runs
   :meth:`Assistant.control` at once with the newest inputs (``node.control_on_joy``), and a timer runs it
   whenever no step ran for a period, so stale inputs are noticed and the chair brakes even when nothing
   arrives. It publishes ``cmd_vel`` first, then the assistance state and the stop reason.
-- **planner** (``planner_rate_hz``, 10 Hz), in its own thread: the project's perception on every new scan
-  (or the people of the ``people`` topic, grouped by the core's group detector), then
-  :meth:`Assistant.plan` (short-term goal and RiskRRT), then the RViz markers.
+- **planner** (``planner_rate_hz``, 10 Hz): the project's perception on every new scan (or the people of
+  the ``people`` topic, grouped by the core's group detector), :meth:`Assistant.plan` (short-term goal and
+  RiskRRT) and the RViz markers, by :class:`~.planner.PlannerLoop` with an assistant of its own, in a
+  process of its own (``node.planner_process``, the default: the planner never holds the control loop's
+  interpreter, and runs at a lower priority) or in a thread. A thread of the node hands it the inputs
+  every period and hands its plan to the control loop's assistant (:meth:`Assistant.use_plan`).
 
 Thread safety. The subscriptions, the control loop and the timers run in one single-threaded executor;
 the planner thread is the only other thread. Every input callback builds a new immutable
 :class:`Inputs` and swaps the reference in one assignment; each loop reads that reference once per cycle,
 so it sees one consistent set of inputs and never waits for a lock. The planner thread publishes the
-people it perceived the same way (:class:`SocialInput`). The core's ``plan()`` publishes its results (the
-path, the goal estimate, its flags) by single attribute assignments that ``control()`` reads once per step,
-so the control loop never waits for the planner. The recorder is only written from the executor's thread.
+people (:class:`~.planner.SocialInput`) the same way, and a new plan through ``use_plan``, whose
+assignments ``control()`` reads once per step: the control loop never waits for the planner. The
+recorder is only written from the executor's thread.
 
 Safety (DESIGN 11): the core gets each input's arrival time (the node's clock) as its stamp, so a silent
 joystick, laser or odometry stops the chair within the braking limits (``safety.*_timeout``); before the
@@ -29,8 +32,11 @@ published.
 from __future__ import annotations
 
 import array
+import contextlib
 import dataclasses
 import math
+import multiprocessing
+import os
 import signal
 import sys
 import threading
@@ -60,18 +66,9 @@ from visualization_msgs.msg import MarkerArray
 from ..assistant import Assistant, AssistOutput, Observation
 from ..config import ConfigError, to_mapping, unknown_key_error
 from ..geometry import FloatArray
-from ..perception import (
-    GroupDetector,
-    HandTunedRule,
-    LegClassifier,
-    PeoplePerception,
-    TreeEnsemble,
-    default_classifier,
-)
-from ..perception import LaserScan as CoreScan
-from ..planning import RiskRRT, Scene, make_planner
+from ..planning import Scene
 from ..recording import STATE_FIELDS, Recorder, state_row
-from ..social import Group, Person
+from ..social import Person, SocialScene
 from .convert import (
     InvalidMessage,
     goals_from_poses,
@@ -82,23 +79,12 @@ from .convert import (
     seconds_to_stamp,
     stamp_seconds,
 )
-from .markers import MarkerBuilder
 from .params import NodeParams, load_params, params_from_ros, params_to_mapping, ros_parameters
+from .planner import CycleReply, CycleRequest, PlannerLoop, ScanInput, SocialInput, make_classifier, planner_process
 from .stats import DurationStats, InputStats, PlannerReport, RateMeter
 
 # Parameters rclpy declares on every node, which an override may set.
 _RCLPY_PARAMETERS = ("use_sim_time", "start_type_description_service")
-
-
-@dataclass(frozen=True, eq=False)
-class ScanInput:
-    """A checked scan, its arrival time ``t`` (s, node clock), the chair's pose then and its points in the
-    world (``None`` before the first odometry)."""
-
-    scan: CoreScan
-    t: float
-    pose: FloatArray | None
-    points: FloatArray | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,24 +102,61 @@ class Inputs:
     goals: FloatArray | None = None
 
 
-@dataclass(frozen=True, eq=False)
-class SocialInput:
-    """The people and groups the planner loop perceived (or received), at time ``t`` (s)."""
-
-    people: tuple[Person, ...] = ()
-    groups: tuple[Group, ...] = ()
-    t: float = -math.inf
+_NO_PEOPLE = SocialInput()
 
 
-def _classifier(name: str) -> LegClassifier:
-    if name == "rule":
-        return HandTunedRule()
-    if name == "model":
-        return default_classifier()
-    try:
-        return TreeEnsemble.load(Path(name))
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"node.classifier: cannot load the leg model {name!r}: {exc}", "node.classifier") from None
+class _PlannerProcess:
+    """The slow loop in a process of its own (spawned: no ROS state is inherited), reached by a pipe. Only
+    the node's planner thread calls :meth:`call`; waiting for the reply releases the interpreter."""
+
+    def __init__(self, params: NodeParams, nice: int) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self.process = ctx.Process(
+            target=planner_process, args=(child, params, nice), name="wheelchair_assist_planner", daemon=True
+        )
+        self.process.start()
+        child.close()
+        self.pid: int | None = None
+        self.error = ""
+
+    def wait_ready(self, timeout: float = 120.0) -> None:
+        if not self._conn.poll(timeout):
+            self.close()
+            raise RuntimeError(f"the planner process did not start within {timeout:g} s")
+        kind, value = self._conn.recv()
+        if kind != "ready":
+            self.close()
+            raise RuntimeError(f"the planner process failed to start: {value}")
+        self.pid = int(value)
+
+    def call(self, req: CycleRequest, stop: threading.Event) -> CycleReply | None:
+        """One cycle in the process; ``None`` when stopped, or when the process failed (then ``error``)."""
+        try:
+            self._conn.send(req)
+            while not self._conn.poll(0.05):
+                if stop.is_set() or not self.process.is_alive():
+                    if not self.process.is_alive():
+                        self.error = f"the planner process ended (exit code {self.process.exitcode})"
+                    return None
+            reply = self._conn.recv()
+        except (EOFError, OSError) as exc:
+            self.error = f"the planner process is gone: {exc!r}"
+            return None
+        if isinstance(reply, tuple):
+            self.error = str(reply[1])
+            return None
+        assert isinstance(reply, CycleReply)
+        return reply
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            self._conn.send(None)
+        self.process.join(timeout=5.0)
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join(timeout=5.0)
+        self._conn.close()
 
 
 def _qos(depth: int, reliable: bool, latched: bool = False) -> QoSProfile:
@@ -169,6 +192,9 @@ class AssistNode:
             self.params = self._declare(params if params is not None else NodeParams())
             self._setup(record)
         except BaseException:
+            worker = getattr(self, "_worker", None)
+            if worker is not None:
+                worker.close()
             self.node.destroy_node()
             raise
 
@@ -195,19 +221,25 @@ class AssistNode:
         nc = self.params.node
         self.cfg = cfg
         self.ncfg = nc
-        self.assistant = Assistant(cfg, make_planner(nc.planner, cfg), rng=nc.seed)
-        self.assistant.reset(nc.seed)
-        self.perception: PeoplePerception | None = None
-        self.group_detector: GroupDetector | None = None
-        if nc.people_source == "perception":
-            self.perception = PeoplePerception(nc.perception, _classifier(nc.classifier), cfg.social)
+        # The slow loop starts first (a process takes a second to import): the node takes no message
+        # before it can plan. Its leg model is loaded here too, so that a bad path fails at start.
+        self._worker: _PlannerProcess | None = None
+        self._loop: PlannerLoop | None = None
+        if nc.planner_process:
+            if nc.people_source == "perception":
+                make_classifier(nc.classifier)
+            self._worker = _PlannerProcess(self.params, nc.planner_nice)
         else:
-            self.group_detector = GroupDetector(nc.perception.groups)
+            self._loop = PlannerLoop(self.params)
+        # The control loop's assistant: it tracks the slow loop's plans (Assistant.use_plan).
+        self.assistant = Assistant(cfg, None, rng=nc.seed)
+        self.assistant.reset(nc.seed)
+        self.planner_rejected: dict[str, int] = {}
         self._param_goals = np.asarray(nc.preset_goals, dtype=float).reshape(-1, 3)
         self._mount = np.asarray(nc.laser_mount, dtype=float)
         self._clock = self.node.get_clock()
         self._inputs = Inputs()
-        self._social = SocialInput()
+        self._social = SocialInput(scene=Scene(social=SocialScene(cfg=cfg.social)))
         self._scan_queue: deque[ScanInput] = deque(maxlen=8)
         self._scene_key: tuple[object, object] | None = None
         self._scene: Scene | None = None
@@ -258,7 +290,6 @@ class AssistNode:
             MultiArrayDimension(label="rows", size=1, stride=len(STATE_FIELDS)),
             MultiArrayDimension(label=",".join(STATE_FIELDS), size=len(STATE_FIELDS), stride=len(STATE_FIELDS)),
         ]
-        self.markers = MarkerBuilder(nc.world_frame, 3.0 / nc.markers_rate_hz, 3.0 / nc.tree_rate_hz)
         self.recorder: Recorder | None = None
         if record is not None:
             meta = {
@@ -273,7 +304,9 @@ class AssistNode:
     # -- lifecycle ----------------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Start the planner thread (the control loop runs in whichever executor spins :attr:`node`)."""
+        """Start the planner loop (the control loop runs in whichever executor spins :attr:`node`)."""
+        if self._worker is not None:
+            self._worker.wait_ready()
         self._thread.start()
 
     def close(self) -> None:
@@ -284,6 +317,8 @@ class AssistNode:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=10.0)
+        if self._worker is not None:
+            self._worker.close()
         try:
             if self.node.context.ok():
                 self._publish_cmd(0.0, 0.0, self._now())
@@ -346,7 +381,7 @@ class AssistNode:
         points = None if pose is None else scan.points_in_world(pose)
         entry = ScanInput(scan, now, pose, points)
         self._inputs = dataclasses.replace(inp, scan=entry)
-        if self.perception is not None:
+        if self.ncfg.people_source == "perception":
             self._scan_queue.append(entry)
 
     def _on_odom(self, msg: Any) -> None:
@@ -420,15 +455,20 @@ class AssistNode:
             pose_stamp=inp.pose_t,
         )
 
+    @staticmethod
+    def _with_points(social: SocialInput, obs: Observation) -> Scene:
+        # The points come from a checked LaserScan (finite ranges only): nothing for the core to drop.
+        points = obs.points if obs.points is not None else np.zeros((0, 2))
+        return dataclasses.replace(social.scene, points=points, stamp=obs.t)
+
     def _scene_for(self, obs: Observation, inp: Inputs, social: SocialInput) -> Scene:
-        """The checked scene, rebuilt only when the scan or the people changed (the contours are the
-        expensive part, and they change at the scan and planner rates, not at the control rate)."""
+        """The scene of the newest scan and people, made again only when one of them changed."""
         cacheable = inp.scan is not None and inp.scan.points is not None
         key = (inp.scan, social)
         old = self._scene_key
         if cacheable and self._scene is not None and old is not None and old[0] is key[0] and old[1] is key[1]:
             return self._scene
-        scene, _ = self.assistant.build_scene(obs)
+        scene = self._with_points(social, obs)
         if cacheable:
             self._scene, self._scene_key = scene, key
         return scene
@@ -488,6 +528,10 @@ class AssistNode:
     # -- the planner loop (its own thread) ----------------------------------------------------------
 
     def _planner_loop(self) -> None:
+        if self._worker is None:
+            # A planner thread yields the processor to the control loop (Linux: a nice value per thread).
+            with contextlib.suppress(OSError, AttributeError):
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), self.ncfg.planner_nice)
         period = 1.0 / self.cfg.planner_rate_hz
         next_t = self._now()
         while not self._stop.is_set():
@@ -509,74 +553,64 @@ class AssistNode:
                     break
                 self._stop.wait(min(remaining, 0.005))
 
-    def _update_social(self, now: float, inp: Inputs) -> SocialInput:
-        if self.perception is not None:
-            perceived = None
-            while self._scan_queue:
-                entry = self._scan_queue.popleft()
-                pose = entry.pose if entry.pose is not None else inp.pose
-                if pose is None:
-                    continue
-                perceived = self.perception.update(entry.scan, pose, entry.t)
-                t = entry.t
-            if perceived is not None:
-                self._social = SocialInput(perceived.people, perceived.groups, t)
-            return self._social
-        assert self.group_detector is not None
-        fresh = now - inp.people_t <= self.ncfg.people_timeout
-        people = inp.people if fresh else ()
-        current = self._social
-        if people is current.people or (not people and not current.people):
-            return current
-        groups = tuple(self.group_detector.update(now, list(people))) if people else ()
-        self._social = SocialInput(people, groups, inp.people_t)
-        return self._social
-
     def _planner_cycle(self) -> None:
         now = self._now()
         inp = self._inputs
-        social = self._update_social(now, inp)
         if inp.pose is None:
             self.planner_report = dataclasses.replace(self.planner_report, status="waiting for odometry")
             return
-        obs = self._observation(now, inp, social)
+        nc = self.ncfg
+        scans: list[ScanInput] = []
+        while self._scan_queue:
+            scans.append(self._scan_queue.popleft())
+        fresh = now - inp.people_t <= nc.people_timeout
+        markers = now - self._last_markers >= 1.0 / nc.markers_rate_hz
+        tree = markers and now - self._last_tree >= 1.0 / nc.tree_rate_hz
+        if markers:
+            self._last_markers = now
+        if tree:
+            self._last_tree = now
+        req = CycleRequest(
+            obs=self._observation(now, inp, _NO_PEOPLE),
+            scans=tuple(scans),
+            people=inp.people if fresh else (),
+            people_t=inp.people_t if fresh else -math.inf,
+            markers=markers,
+            tree=tree,
+        )
         start = time.perf_counter()
-        out = self.assistant.plan(obs)
-        elapsed = time.perf_counter() - start
-        self.planner_times.add(elapsed)
-        self.planner_meter.tick(now)
-        r = self.planner_report
-        if out.result is not None:
-            status = out.result.status.value
+        if self._loop is not None:
+            reply: CycleReply | None = self._loop.cycle(req)
         else:
-            status = "no goal" if out.intention.goal is None else "not planned"
-        failed = any(f.value == "planner_failed" for f in out.flags)
-        planner = self.assistant.planner
+            assert self._worker is not None
+            reply = self._worker.call(req, self._stop)
+        if reply is None:
+            if self._worker is not None and self._worker.error:
+                r = self.planner_report
+                self.planner_report = dataclasses.replace(r, failures=r.failures + 1, last_error=self._worker.error)
+            return
+        self.planner_times.add(time.perf_counter() - start)
+        self.planner_meter.tick(now)
+        self.assistant.use_plan(reply.plan)
+        if reply.social is not None:
+            self._social = reply.social
+        r = self.planner_report
+        social = self._social
         self.planner_report = PlannerReport(
             cycles=r.cycles + 1,
-            status=status,
-            flags=tuple(sorted(f.value for f in out.flags)),
-            last_ms=elapsed * 1e3,
-            tree_size=planner.size if isinstance(planner, RiskRRT) else 0,
-            failures=r.failures + int(failed),
+            status=reply.status,
+            flags=reply.flags,
+            last_ms=reply.elapsed_s * 1e3,
+            tree_size=reply.tree_size,
+            failures=r.failures + int(reply.failed),
             overruns=r.overruns,
-            last_error=self.assistant.last_planner_error or r.last_error,
+            last_error=reply.error or r.last_error,
             people=len(social.people),
             groups=len(social.groups),
         )
-        self._publish_markers(now, out.scene, out.intention.goal)
-
-    def _publish_markers(self, now: float, scene: Scene, goal: FloatArray | None) -> None:
-        nc = self.ncfg
-        if now - self._last_markers >= 1.0 / nc.markers_rate_hz:
-            self._last_markers = now
-            stamp = self._clock.now().to_msg()
-            self.marker_pub.publish(self.markers.scene(scene, self.assistant.path, goal, stamp))
-            planner = self.assistant.planner
-            tree_due = now - self._last_tree >= 1.0 / nc.tree_rate_hz
-            if isinstance(planner, RiskRRT) and nc.tree_max_edges > 0 and tree_due:
-                self._last_tree = now
-                self.marker_pub.publish(self.markers.tree(planner.edges(), nc.tree_max_edges, stamp))
+        self.planner_rejected = reply.core_rejected
+        for m in reply.markers:
+            self.marker_pub.publish(m)
 
     # -- diagnostics (executor thread) --------------------------------------------------------------
 

@@ -120,8 +120,11 @@ class NodeConfig:
       (more can come on ``topics.goals``).
     - ``markers_rate_hz`` / ``tree_rate_hz``: RViz markers and the (throttled) planner tree, at most
       ``tree_max_edges`` edges.
-    - ``switch_interval_s``: the interpreter's thread switch interval in the node's process: the planner
-      thread holds the interpreter for at most this long before the control loop may run.
+    - ``planner_process``: run the slow loop (perception, goal, RiskRRT, markers) in a process of its own,
+      so that it never holds the control loop's interpreter (true, the default); false: in a thread of the
+      node. ``planner_nice``: how much lower the slow loop's scheduling priority is (Linux nice value).
+    - ``switch_interval_s``: the interpreter's thread switch interval in the node's process: another thread
+      holds the interpreter for at most this long before the control loop may run.
     """
 
     topics: TopicsConfig = field(default_factory=TopicsConfig)
@@ -141,6 +144,8 @@ class NodeConfig:
     tree_rate_hz: float = 1.0
     tree_max_edges: int = 1500
     diagnostics_rate_hz: float = 1.0
+    planner_process: bool = True
+    planner_nice: int = 10
     switch_interval_s: float = 0.0005
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
 
@@ -168,6 +173,9 @@ class NodeConfig:
                 "preset_goals",
             )
         _rate(self, "markers_rate_hz", "tree_rate_hz", "diagnostics_rate_hz")
+        nice = self.planner_nice
+        if isinstance(nice, bool) or not isinstance(nice, int) or not 0 <= nice <= 19:
+            raise ConfigError(f"planner_nice must be a whole number in [0, 19], got {nice!r}", "planner_nice")
         for name in ("people_timeout", "switch_interval_s"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0.0):

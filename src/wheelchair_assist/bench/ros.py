@@ -1,0 +1,263 @@
+"""``bench ros``: latency from a ``joy`` message to the ``cmd_vel`` it causes, through the ROS 2 node.
+
+Two processes on one machine, DDS on loopback: the node (``wheelchair-assist ros``, started as a
+subprocess with RiskRRT planning at 10 Hz and people from the ``people`` topic) and this process, which
+feeds it odometry (50 Hz), a 683-beam scan of a 2.4 m corridor (10 Hz) and ten people (10 Hz, two groups
+among them: the planner loop is busy), then sends joystick messages one at a time and times each until
+the command it causes arrives. The node runs a control step on each joystick message, so each reply is
+the answer to that message; the node's watchdog timer only runs when no joystick message came for a
+control period, which pacing the messages every few milliseconds prevents (the report counts its steps
+during the run to show it). Sensor messages are sent between measurements, never during one.
+
+The reference is the paper's figure (15 ms from teleoperation to command, C++ and ViSP on an i7 laptop,
+Narayanan et al. 2016): ``ratio = peer_latency_ms / ours_p99_ms``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .common import machine, table
+
+PEER_MS = 15.0
+TARGET_P99_MS = 5.0
+
+
+def _corridor_ranges(beams: int, fov_deg: float, half_width: float = 1.2, max_range: float = 5.6) -> np.ndarray:
+    ang = np.linspace(-math.radians(fov_deg) / 2, math.radians(fov_deg) / 2, beams)
+    s = np.abs(np.sin(ang))
+    with np.errstate(divide="ignore"):
+        r = np.where(s > 1e-9, half_width / s, np.inf)
+    return np.where(r <= max_range, r, np.inf)
+
+
+def _people(n: int, rng: np.random.Generator) -> list[tuple[float, float, float]]:
+    """``n`` people ahead in the corridor: two facing pairs (groups) and walkers, ``(x, y, theta)``."""
+    out = [(3.0, 0.5, -math.pi / 2), (3.0, -0.5, math.pi / 2), (5.5, 0.45, -math.pi / 2), (5.5, -0.45, math.pi / 2)]
+    while len(out) < n:
+        out.append((float(rng.uniform(2.0, 9.0)), float(rng.uniform(-0.9, 0.9)), float(rng.uniform(-math.pi, math.pi))))
+    return out[:n]
+
+
+def _diag_values(arr: Any) -> dict[str, dict[str, str]]:
+    return {s.name.split(": ")[-1]: {kv.key: kv.value for kv in s.values} for s in arr.status}
+
+
+def run(
+    messages: int = 1000,
+    quick: bool = False,
+    people: int = 10,
+    gap_s: float = 0.008,
+    node_params: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Measure ``messages`` joystick-to-command round trips (200 with ``quick``); see the module docstring.
+    ``node_params`` adds node parameters (the ``node:`` section of the parameter file)."""
+    try:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import Pose, PoseArray, Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from sensor_msgs.msg import Joy, LaserScan
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        raise ImportError(f"bench ros needs the ros extra: pip install 'wheelchair-assist[ros]' ({exc})") from exc
+
+    if quick:
+        messages = min(messages, 200)
+    # Discovery stays on this machine; a domain of our own unless the caller chose one.
+    domain = int(os.environ.get("ROS_DOMAIN_ID", str(60 + os.getpid() % 41)))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_LOCALHOST_ONLY="1", ROS_DOMAIN_ID=str(domain))
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_LOCALHOST_ONLY="1")
+    ns = f"/wa_bench_{os.getpid()}"
+    beams, fov = 683, 240.0
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        params = Path(tmp) / "bench_ros.yaml"
+        params.write_text(yaml.safe_dump({"node": {"people_source": "topic", **(node_params or {})}}), encoding="utf-8")
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "wheelchair_assist.cli", "ros", "--params", str(params), "--ros-args", "-r",
+             f"__ns:={ns}"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )  # fmt: skip
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=domain)
+        node = Node("wheelchair_assist_bench", context=ctx, namespace=ns)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        try:
+            joy_pub = node.create_publisher(Joy, "joy", 10)
+            scan_pub = node.create_publisher(LaserScan, "scan", 10)
+            odom_pub = node.create_publisher(Odometry, "odom", 10)
+            people_pub = node.create_publisher(PoseArray, "people", 10)
+            received: list[float] = []
+            node.create_subscription(Twist, "cmd_vel", lambda _m: received.append(time.perf_counter()), 10)
+            diags: list[Any] = []
+            node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+
+            scan = LaserScan()
+            scan.header.frame_id = "laser"
+            ang = np.linspace(-math.radians(fov) / 2, math.radians(fov) / 2, beams)
+            scan.angle_min, scan.angle_max, scan.angle_increment = float(ang[0]), float(ang[-1]), float(ang[1] - ang[0])
+            scan.range_min, scan.range_max = 0.02, 5.6
+            scan.ranges = [float(v) for v in _corridor_ranges(beams, fov)]
+            odom = Odometry()
+            odom.header.frame_id = "odom"
+            odom.pose.pose.orientation.w = 1.0
+            crowd = PoseArray()
+            crowd.header.frame_id = "odom"
+            for x, y, th in _people(people, rng):
+                p = Pose()
+                p.position.x, p.position.y = x, y
+                p.orientation.z, p.orientation.w = math.sin(th / 2), math.cos(th / 2)
+                crowd.poses.append(p)
+            joy = Joy()
+            clock = node.get_clock()
+            due = {"odom": 0.0, "scan": 0.0, "people": 0.0}
+            periods = {"odom": 0.02, "scan": 0.1, "people": 0.1}
+
+            def feed() -> None:
+                now = time.perf_counter()
+                stamp = clock.now().to_msg()
+                for name, pub, msg in (
+                    ("odom", odom_pub, odom),
+                    ("scan", scan_pub, scan),
+                    ("people", people_pub, crowd),
+                ):
+                    if now >= due[name]:
+                        msg.header.stamp = stamp
+                        pub.publish(msg)
+                        due[name] = now + periods[name]
+
+            def spin_for(seconds: float) -> None:
+                end = time.perf_counter() + seconds
+                while True:
+                    feed()
+                    left = end - time.perf_counter()
+                    if left <= 0:
+                        return
+                    executor.spin_once(timeout_sec=min(left, 0.005))
+
+            def send_joy(k: int) -> None:
+                joy.header.stamp = clock.now().to_msg()
+                joy.axes = [0.1, 0.6 + 0.02 * (k % 2)]  # never at rest: every step blends a plan
+                joy_pub.publish(joy)
+
+            deadline = time.perf_counter() + 30.0
+            while node.count_subscribers(f"{ns}/joy") == 0 or node.count_publishers(f"{ns}/cmd_vel") == 0:
+                if time.perf_counter() > deadline or proc.poll() is not None:
+                    raise RuntimeError(f"the node did not start: {proc.stderr.read() if proc.stderr else ''}")
+                spin_for(0.05)
+            # Warm up: inputs flowing, the planner planning among the people, joystick steps.
+            for k in range(150):
+                send_joy(k)
+                spin_for(0.01)
+            spin_for(0.3)
+            first = _diag_values(diags[-1]) if diags else {}
+            latencies = np.full(messages, np.nan)
+            n_start = len(received)
+            for k in range(messages):
+                n0 = len(received)
+                t0 = time.perf_counter()
+                send_joy(k)
+                while len(received) == n0 and time.perf_counter() - t0 < 0.25:
+                    executor.spin_once(timeout_sec=0.25)
+                if len(received) > n0:
+                    latencies[k] = received[n0] - t0
+                spin_for(max(0.0, gap_s - (time.perf_counter() - t0)))
+            # Commands not caused by a joystick message (the watchdog timer's): none if the pacing works.
+            extra = len(received) - n_start - int(np.isfinite(latencies).sum())
+            diags.clear()
+            spin_for(1.2)
+            last = _diag_values(diags[-1]) if diags else {}
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            ctx.try_shutdown()
+            proc.send_signal(2)
+            try:
+                proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+    got = latencies[np.isfinite(latencies)] * 1e3
+    ours_p99 = float(np.percentile(got, 99)) if got.size else math.nan
+
+    def delta(section: str, key: str) -> float:
+        try:
+            return float(last[section][key]) - float(first.get(section, {}).get(key, 0.0))
+        except (KeyError, ValueError):
+            return math.nan
+
+    planner = last.get("planner", {})
+    control = last.get("control", {})
+    return {
+        "benchmark": "ros",
+        "messages": messages,
+        "answered": int(got.size),
+        "people": people,
+        "beams": beams,
+        "transport": "DDS on loopback (rmw_fastrtps_cpp), node and measurer in two processes",
+        "ours_p50_ms": float(np.percentile(got, 50)) if got.size else math.nan,
+        "ours_p90_ms": float(np.percentile(got, 90)) if got.size else math.nan,
+        "ours_p99_ms": ours_p99,
+        "ours_max_ms": float(got.max()) if got.size else math.nan,
+        "ours_mean_ms": float(got.mean()) if got.size else math.nan,
+        "ours_node_step_p50_ms": float(control.get("step_p50_ms", "nan")),
+        "ours_node_step_p99_ms": float(control.get("step_p99_ms", "nan")),
+        "extra_commands_during_run": extra,
+        "planner_cycles_during_run": delta("planner", "cycles"),
+        "planner_rate_hz": float(planner.get("rate_hz", "nan")),
+        "planner_cycle_p50_ms": float(planner.get("cycle_p50_ms", "nan")),
+        "planner_people": int(planner.get("people", "0")),
+        "planner_groups": int(planner.get("groups", "0")),
+        "peer": "Narayanan et al., IROS 2016: teleoperation to command, C++/ViSP, i7 laptop",
+        "peer_latency_ms": PEER_MS,
+        "ratio": PEER_MS / ours_p99 if got.size else None,
+        "ratio_definition": "peer_latency_ms / ours_p99_ms",
+        "target_p99_ms": TARGET_P99_MS,
+        "target_met": bool(got.size == messages and ours_p99 < TARGET_P99_MS),
+        "machine": machine(),
+    }
+
+
+def render(report: dict[str, Any]) -> str:
+    rows = [
+        (
+            "joy -> cmd_vel over DDS (ours)",
+            f"{report['ours_p50_ms']:.2f}",
+            f"{report['ours_p90_ms']:.2f}",
+            f"{report['ours_p99_ms']:.2f}",
+            f"{report['ours_max_ms']:.2f}",
+        ),
+        ("paper (teleoperation to command)", "-", "-", f"{report['peer_latency_ms']:.1f}", "-"),
+    ]
+    lines = [
+        table(rows, ("latency (ms)", "p50", "p90", "p99", "max")),
+        f"{report['answered']} of {report['messages']} joystick messages answered; node's control step p50 "
+        f"{report['ours_node_step_p50_ms']:.2f} ms, p99 {report['ours_node_step_p99_ms']:.2f} ms",
+        f"planner busy: {report['planner_cycles_during_run']:.0f} RiskRRT cycles during the run "
+        f"({report['planner_rate_hz']:.1f} Hz, p50 {report['planner_cycle_p50_ms']:.1f} ms) with "
+        f"{report['planner_people']} people, {report['planner_groups']} groups; "
+        f"{report['extra_commands_during_run']} commands not caused by a joystick message",
+        f"ratio paper/ours (p99): {report['ratio']:.1f}x; target p99 < {report['target_p99_ms']:g} ms: "
+        + ("met" if report["target_met"] else "missed"),
+    ]
+    return "\n".join(lines)
+
+
+__all__ = ["render", "run"]

@@ -1,0 +1,253 @@
+"""The node's slow loop: the people (the project's perception on every new scan, or the people of the
+``people`` topic grouped by the core's group detector), the core's :meth:`Assistant.plan`, and the RViz
+markers, serialised. It runs in a process of its own (``node.planner_process``, the default) or in a
+thread of the node; either way it owns its :class:`~wheelchair_assist.assistant.Assistant`, and the node's
+control loop tracks its plans through :meth:`Assistant.use_plan`.
+
+Everything here is plain data in and out (picklable), so the same :class:`PlannerLoop` serves both ways.
+The process imports the message packages (for the markers) but never starts ROS.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import signal
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..assistant import Assistant, Flag, Observation, PlanState
+from ..config import ConfigError
+from ..geometry import FloatArray
+from ..perception import GroupDetector, HandTunedRule, LegClassifier, PeoplePerception, TreeEnsemble, default_classifier
+from ..perception import LaserScan as CoreScan
+from ..planning import RiskRRT, Scene, make_planner
+from ..social import Group, Person, SocialScene
+from .convert import seconds_to_stamp
+from .params import NodeParams
+
+
+@dataclass(frozen=True, eq=False)
+class ScanInput:
+    """A checked scan, its arrival time ``t`` (s, node clock), the chair's pose then and its points in the
+    world (``None`` before the first odometry)."""
+
+    scan: CoreScan
+    t: float
+    pose: FloatArray | None
+    points: FloatArray | None
+
+
+@dataclass(frozen=True, eq=False)
+class SocialInput:
+    """The people and groups the slow loop perceived (or received), at time ``t`` (s), and the core's
+    checked scene of them (``scene``, without obstacle points) whose social contours are already computed:
+    the control loop only adds the newest scan's points."""
+
+    people: tuple[Person, ...] = ()
+    groups: tuple[Group, ...] = ()
+    t: float = -math.inf
+    scene: Scene = field(default_factory=Scene)
+
+
+@dataclass(frozen=True, eq=False)
+class CycleRequest:
+    """One cycle's inputs: the newest observation (without people), the scans that arrived since the last
+    cycle, the people of the topic (already past their timeout: empty), and whether markers are due."""
+
+    obs: Observation
+    scans: tuple[ScanInput, ...] = ()
+    people: tuple[Person, ...] = ()
+    people_t: float = -math.inf
+    markers: bool = False
+    tree: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class CycleReply:
+    """What a cycle produced: the plan for the control loop, the people when they changed (``None``: as
+    before), a report, and serialised ``MarkerArray`` messages to publish."""
+
+    plan: PlanState
+    social: SocialInput | None
+    status: str
+    flags: tuple[str, ...]
+    elapsed_s: float
+    tree_size: int
+    failed: bool
+    error: str
+    core_rejected: dict[str, int]
+    markers: tuple[bytes, ...] = ()
+
+
+def make_classifier(name: str) -> LegClassifier:
+    """The leg classifier named by ``node.classifier``."""
+    if name == "rule":
+        return HandTunedRule()
+    if name == "model":
+        return default_classifier()
+    try:
+        return TreeEnsemble.load(name)
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"node.classifier: cannot load the leg model {name!r}: {exc}", "node.classifier") from None
+
+
+class PlannerLoop:
+    """The slow loop's state: its assistant (and planner), the people tracker or group detector, and the
+    marker builder. :meth:`cycle` runs one cycle."""
+
+    def __init__(self, params: NodeParams) -> None:
+        cfg = params.assistant
+        nc = params.node
+        self.params = params
+        self.assistant = Assistant(cfg, make_planner(nc.planner, cfg), rng=nc.seed)
+        self.assistant.reset(nc.seed)
+        self.perception: PeoplePerception | None = None
+        self.groups: GroupDetector | None = None
+        if nc.people_source == "perception":
+            self.perception = PeoplePerception(nc.perception, make_classifier(nc.classifier), cfg.social)
+        else:
+            self.groups = GroupDetector(nc.perception.groups)
+        self.social = SocialInput(scene=Scene(social=SocialScene(cfg=cfg.social)))
+        self._people_seen: tuple[float, int] = (-math.inf, 0)
+        self._markers: Any = None
+
+    def _checked(self, now: float, people: Sequence[Person], groups: Sequence[Group], t: float) -> SocialInput:
+        obs = Observation(t=now, pose=np.zeros(3), joystick=(0.0, 0.0), people=tuple(people), groups=tuple(groups))
+        scene, _ = self.assistant.build_scene(obs)
+        _ = scene.social.contour_array  # computed once here, not in the control loop
+        return SocialInput(scene.social.people, scene.social.groups, t, scene)
+
+    def _update_social(self, req: CycleRequest) -> bool:
+        now = req.obs.t
+        if self.perception is not None:
+            perceived = None
+            t = now
+            for entry in req.scans:
+                pose = entry.pose if entry.pose is not None else req.obs.pose
+                perceived = self.perception.update(entry.scan, pose, entry.t)
+                t = entry.t
+            if perceived is None:
+                return False
+            self.social = self._checked(now, perceived.people, perceived.groups, t)
+            return True
+        assert self.groups is not None
+        seen = (req.people_t, len(req.people))
+        if seen == self._people_seen:
+            return False
+        self._people_seen = seen
+        groups = tuple(self.groups.update(now, list(req.people))) if req.people else ()
+        self.social = self._checked(now, req.people, groups, req.people_t)
+        return True
+
+    def cycle(self, req: CycleRequest) -> CycleReply:
+        start = time.perf_counter()
+        changed = self._update_social(req)
+        social = self.social
+        obs = req.obs
+        obs = Observation(
+            t=obs.t, pose=obs.pose, joystick=obs.joystick, points=obs.points, segments=obs.segments,
+            people=social.people, groups=social.groups, preset_goals=obs.preset_goals, velocity=obs.velocity,
+            joystick_stamp=obs.joystick_stamp, scan_stamp=obs.scan_stamp, pose_stamp=obs.pose_stamp,
+        )  # fmt: skip
+        points = obs.points if obs.points is not None else np.zeros((0, 2))
+        scene = Scene(points, social.scene.segments, social.scene.social, obs.t)
+        out = self.assistant.plan(obs, scene)
+        elapsed = time.perf_counter() - start
+        if out.result is not None:
+            status = out.result.status.value
+        else:
+            status = "no goal" if out.intention.goal is None else "not planned"
+        planner = self.assistant.planner
+        markers: list[bytes] = []
+        if req.markers:
+            markers.append(self._scene_markers(obs.t, scene, out.intention.goal))
+        nc = self.params.node
+        if req.tree and isinstance(planner, RiskRRT) and nc.tree_max_edges > 0:
+            markers.append(self._tree_markers(obs.t, planner.edges()))
+        return CycleReply(
+            plan=self.assistant.plan_state(),
+            social=social if changed else None,
+            status=status,
+            flags=tuple(sorted(f.value for f in out.flags)),
+            elapsed_s=elapsed,
+            tree_size=planner.size if isinstance(planner, RiskRRT) else 0,
+            failed=Flag.PLANNER_FAILED in out.flags,
+            error=self.assistant.last_planner_error,
+            core_rejected=dict(self.assistant.rejected),
+            markers=tuple(markers),
+        )
+
+    # -- markers (message classes only: no ROS context is needed to build and serialise them) -------------
+
+    def _builder(self) -> Any:
+        if self._markers is None:
+            from .markers import MarkerBuilder
+
+            nc = self.params.node
+            self._markers = MarkerBuilder(nc.world_frame, 3.0 / nc.markers_rate_hz, 3.0 / nc.tree_rate_hz)
+        return self._markers
+
+    @staticmethod
+    def _stamp(t: float) -> Any:
+        from builtin_interfaces.msg import Time
+
+        sec, nsec = seconds_to_stamp(max(t, 0.0))
+        return Time(sec=sec, nanosec=nsec)
+
+    def _scene_markers(self, t: float, scene: Scene, goal: FloatArray | None) -> bytes:
+        from rclpy.serialization import serialize_message
+
+        return bytes(serialize_message(self._builder().scene(scene, self.assistant.path, goal, self._stamp(t))))
+
+    def _tree_markers(self, t: float, edges: FloatArray) -> bytes:
+        from rclpy.serialization import serialize_message
+
+        msg = self._builder().tree(edges, self.params.node.tree_max_edges, self._stamp(t))
+        return bytes(serialize_message(msg))
+
+
+def planner_process(conn: Any, params: NodeParams, nice: int) -> None:
+    """The planner process: answer each :class:`CycleRequest` on ``conn`` with a :class:`CycleReply` until
+    ``None`` or the end of the pipe. It ignores SIGINT (the node stops it) and lowers its priority by
+    ``nice`` so that the control loop's process wins the processor when both are ready."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError):
+        os.nice(nice)
+    try:
+        loop = PlannerLoop(params)
+    except Exception as exc:
+        conn.send(("error", repr(exc)))
+        return
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            req = conn.recv()
+        except (EOFError, OSError):
+            return
+        if req is None:
+            return
+        try:
+            reply: Any = loop.cycle(req)
+        except Exception as exc:  # reported by the node; the next cycle tries again
+            reply = ("error", repr(exc))
+        try:
+            conn.send(reply)
+        except (BrokenPipeError, OSError):
+            return
+
+
+__all__ = [
+    "CycleReply",
+    "CycleRequest",
+    "PlannerLoop",
+    "ScanInput",
+    "SocialInput",
+    "make_classifier",
+    "planner_process",
+]
