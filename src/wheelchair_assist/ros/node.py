@@ -221,8 +221,8 @@ class AssistNode:
         nc = self.params.node
         self.cfg = cfg
         self.ncfg = nc
-        # The slow loop starts first (a process takes a second to import): the node takes no message
-        # before it can plan. Its leg model is loaded here too, so that a bad path fails at start.
+        # The slow loop's process starts first (it takes a second to import) and the topics are made once it
+        # is ready. The leg model is loaded here too, so that a bad path fails at once.
         self._worker: _PlannerProcess | None = None
         self._loop: PlannerLoop | None = None
         if nc.planner_process:
@@ -267,6 +267,8 @@ class AssistNode:
         self._last_markers = -math.inf
         self._last_tree = -math.inf
 
+        if self._worker is not None:
+            self._worker.wait_ready()  # no topic appears before the node can plan
         t = nc.topics
         n = self.node
         sensor = _qos(5, reliable=False)
@@ -305,8 +307,6 @@ class AssistNode:
 
     def start(self) -> None:
         """Start the planner loop (the control loop runs in whichever executor spins :attr:`node`)."""
-        if self._worker is not None:
-            self._worker.wait_ready()
         self._thread.start()
 
     def close(self) -> None:
