@@ -59,7 +59,7 @@ def test_ros_sim_drives_corridor_group_to_the_meeting_point(tmp_path: Path) -> N
     assert r["goal_distance"] <= 0.6 + 1e-9
     assert 15.0 < r["duration"] < 60.0
     # The node answered nearly every step over DDS (the first steps come before its first command).
-    assert r["steps_without_command"] <= 0.05 * r["steps"], r
+    assert r["steps_without_command"] <= 0.02 * r["steps"], r
     assert r["commands"] >= r["steps"] * 0.95
     assert "success" in out
     # The node recorded the run: one state row per control step, the scans as received.

@@ -11,9 +11,10 @@ One simulation step (the scenario's control period) does, in simulated time ``t`
 3. move the chair by the newest command with :meth:`~wheelchair_assist.sim.Episode.advance` (contacts,
    people, events); a command older than ``cmd_timeout`` counts as zero, as a base's watchdog would.
 
-The episode ends as the simulator's does (goal reached, timeout, or collision when the scenario says so);
-the report gives the outcome, the collisions, the encroachments and the user's exertion. The assistant
-is the node's, reached over DDS: the episode's own is never stepped.
+Before the first step the clock stays at 0 (and the step-0 messages are repeated) until the node's first
+command arrives, at most 5 s. The episode ends as the simulator's does (goal reached, timeout, or
+collision when the scenario says so); the report gives the outcome, the collisions, the encroachments and
+the user's exertion. The assistant is the node's, reached over DDS: the episode's own is never stepped.
 """
 
 from __future__ import annotations
@@ -135,6 +136,8 @@ class SimBridge:
         self.topics = topics if topics is not None else TopicsConfig()
         self.joy_cfg = joy if joy is not None else JoyConfig()
         self.cmd_timeout = cmd_timeout
+        self.handshake_s = 5.0
+        self._sent: list[tuple[Any, Any]] = []  # the last step's messages, for the handshake
         self.frames = (world_frame, base_frame, laser_frame)
         self.node: Any = Node("wheelchair_assist_sim", context=context, namespace=namespace)
         reliable = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE)
@@ -174,32 +177,37 @@ class SimBridge:
 
     # -- publishing ---------------------------------------------------------------------------------
 
+    def _publish(self, pub: Any, msg: Any) -> None:
+        pub.publish(msg)
+        self._sent.append((pub, msg))
+
     def _publish_state(self, exertion: list[float]) -> None:
         ep = self.episode
+        self._sent = []
         t = ep.t
         world_frame, base_frame, laser_frame = self.frames
         sec, nsec = seconds_to_stamp(t)
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = sec, nsec
-        self.clock_pub.publish(clock)
+        self._publish(self.clock_pub, clock)
         odom = Odometry()
         _stamp(odom, t, world_frame)
         odom.child_frame_id = base_frame
         odom.pose.pose = _pose(*ep.pose)
         odom.twist.twist.linear.x, odom.twist.twist.angular.z = float(ep.v), float(ep.omega)
-        self.odom_pub.publish(odom)
+        self._publish(self.odom_pub, odom)
         if ep.k % ep.scan_every == 0:
-            self.scan_pub.publish(self._scan(t, laser_frame))
+            self._publish(self.scan_pub, self._scan(t, laser_frame))
         if self.publish_people:
             people, _ = ep.visible_people(ep.people.snapshot())
             msg = PoseArray()
             _stamp(msg, t, world_frame)
             msg.poses = [_pose(p.x, p.y, p.theta) for p in people]
-            self.people_pub.publish(msg)
+            self._publish(self.people_pub, msg)
         if self.simulated_user:
             cmd = ep.user.act(ep.pose, ep.dt)
             exertion.append(cmd.effort)
-            self.joy_pub.publish(self._joy(cmd.jx, cmd.jy, t))
+            self._publish(self.joy_pub, self._joy(cmd.jx, cmd.jy, t))
 
     def _joy(self, jx: float, jy: float, t: float) -> Any:
         axes, buttons = joy_message_axes(jx, jy, self.joy_cfg)
@@ -261,9 +269,16 @@ class SimBridge:
         self._publish_goals()
         exertion: list[float] = []
         stale = 0
+        self._publish_state(exertion)
+        # Hold the clock at 0, repeating the step-0 messages, until the node answers (DDS matching takes a
+        # moment after discovery).
+        handshake_end = time.monotonic() + self.handshake_s
+        while self._commands == 0 and time.monotonic() < handshake_end:
+            self.executor.spin_once(timeout_sec=0.05)
+            for pub, msg in self._sent:
+                pub.publish(msg)
         wall0 = time.monotonic()
         step_wall = ep.dt / self.rate
-        self._publish_state(exertion)
         while not ep.done:
             deadline = wall0 + (ep.k + 1) * step_wall
             while True:
