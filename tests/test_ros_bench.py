@@ -29,5 +29,7 @@ def test_bench_ros_reports_latencies_with_the_planner_busy(monkeypatch: pytest.M
     # The planner loop was busy with the ten people (two facing pairs are groups) during the run.
     assert report["planner_people"] == 10 and report["planner_groups"] >= 2
     assert report["planner_cycles_during_run"] >= 1 and math.isfinite(report["planner_cycle_p50_ms"])
+    # The floor (an echo node over the same transport) answered every message too.
+    assert 0.0 < report["floor_p50_ms"] <= report["floor_p99_ms"] <= report["floor_max_ms"]
     text = render(report)
-    assert "joy -> cmd_vel" in text and "60 of 60" in text
+    assert "joy -> cmd_vel" in text and "floor: rclpy echo node" in text and "60 of 60" in text

@@ -53,149 +53,202 @@ def _diag_values(arr: Any) -> dict[str, dict[str, str]]:
     return {s.name.split(": ")[-1]: {kv.key: kv.value for kv in s.values} for s in arr.status}
 
 
+def _echo_main() -> int:
+    """The floor's node (``python -m wheelchair_assist.bench.ros --echo``): each ``joy`` message answered by
+    a zero ``cmd_vel`` at once, with the node's executor and QoS, and nothing else."""
+    import signal
+
+    import rclpy
+    from geometry_msgs.msg import Twist
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import Joy
+
+    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[bool] = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(True))
+    node = Node("wheelchair_assist_echo")
+    sensor = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+    pub = node.create_publisher(Twist, "cmd_vel", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(Joy, "joy", lambda _m: pub.publish(Twist()), sensor)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while not stop and rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def _measure(
+    cmd: list[str], ns: str, domain: int, env: dict[str, str], messages: int, people: int, gap_s: float
+) -> dict[str, Any]:
+    """Start ``cmd`` (a node under ``ns``), feed it, time ``messages`` joystick round trips."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Pose, PoseArray, Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import Joy, LaserScan
+
+    beams, fov = 683, 240.0
+    rng = np.random.default_rng(0)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = Node("wheelchair_assist_bench", context=ctx, namespace=ns)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    try:
+        joy_pub = node.create_publisher(Joy, "joy", 10)
+        scan_pub = node.create_publisher(LaserScan, "scan", 10)
+        odom_pub = node.create_publisher(Odometry, "odom", 10)
+        people_pub = node.create_publisher(PoseArray, "people", 10)
+        received: list[float] = []
+        node.create_subscription(Twist, "cmd_vel", lambda _m: received.append(time.perf_counter()), 10)
+        diags: list[Any] = []
+        node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+
+        scan = LaserScan()
+        scan.header.frame_id = "laser"
+        ang = np.linspace(-math.radians(fov) / 2, math.radians(fov) / 2, beams)
+        scan.angle_min, scan.angle_max, scan.angle_increment = float(ang[0]), float(ang[-1]), float(ang[1] - ang[0])
+        scan.range_min, scan.range_max = 0.02, 5.6
+        scan.ranges = [float(v) for v in _corridor_ranges(beams, fov)]
+        odom = Odometry()
+        odom.header.frame_id = "odom"
+        odom.pose.pose.orientation.w = 1.0
+        crowd = PoseArray()
+        crowd.header.frame_id = "odom"
+        for x, y, th in _people(people, rng):
+            p = Pose()
+            p.position.x, p.position.y = x, y
+            p.orientation.z, p.orientation.w = math.sin(th / 2), math.cos(th / 2)
+            crowd.poses.append(p)
+        joy = Joy()
+        clock = node.get_clock()
+        feeds = [(odom_pub, odom, 0.02), (scan_pub, scan, 0.1), (people_pub, crowd, 0.1)]
+        due = [0.0] * len(feeds)
+
+        def feed() -> None:
+            now = time.perf_counter()
+            stamp = clock.now().to_msg()
+            for k, (pub, msg, period) in enumerate(feeds):
+                if now >= due[k]:
+                    msg.header.stamp = stamp
+                    pub.publish(msg)
+                    due[k] = now + period
+
+        def spin_for(seconds: float) -> None:
+            end = time.perf_counter() + seconds
+            while True:
+                feed()
+                left = end - time.perf_counter()
+                if left <= 0:
+                    return
+                executor.spin_once(timeout_sec=min(left, 0.005))
+
+        def send_joy(k: int) -> None:
+            joy.header.stamp = clock.now().to_msg()
+            joy.axes = [0.1, 0.6 + 0.02 * (k % 2)]  # never at rest: every step blends a plan
+            joy_pub.publish(joy)
+
+        deadline = time.perf_counter() + 60.0
+        while node.count_subscribers(f"{ns}/joy") == 0 or node.count_publishers(f"{ns}/cmd_vel") == 0:
+            if time.perf_counter() > deadline or proc.poll() is not None:
+                raise RuntimeError(f"the node did not start: {proc.stderr.read() if proc.stderr else ''}")
+            spin_for(0.05)
+        # Warm up: inputs flowing, the planner planning among the people, joystick steps.
+        for k in range(150):
+            send_joy(k)
+            spin_for(0.01)
+        spin_for(0.3)
+        first = _diag_values(diags[-1]) if diags else {}
+        latencies = np.full(messages, np.nan)
+        n_start = len(received)
+        for k in range(messages):
+            n0 = len(received)
+            t0 = time.perf_counter()
+            send_joy(k)
+            while len(received) == n0 and time.perf_counter() - t0 < 0.25:
+                executor.spin_once(timeout_sec=0.25)
+            if len(received) > n0:
+                latencies[k] = received[n0] - t0
+            spin_for(max(0.0, gap_s - (time.perf_counter() - t0)))
+        # Commands not caused by a joystick message (the watchdog timer's): none if the pacing works.
+        extra = len(received) - n_start - int(np.isfinite(latencies).sum())
+        diags.clear()
+        spin_for(1.2)
+        last = _diag_values(diags[-1]) if diags else {}
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        proc.send_signal(2)
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return {"latencies_ms": latencies * 1e3, "first": first, "last": last, "extra": extra, "beams": beams}
+
+
+def _stats(ms: np.ndarray) -> dict[str, float]:
+    got = ms[np.isfinite(ms)]
+    if not got.size:
+        return dict.fromkeys(("p50_ms", "p90_ms", "p99_ms", "max_ms", "mean_ms"), math.nan)
+    return {
+        "p50_ms": float(np.percentile(got, 50)),
+        "p90_ms": float(np.percentile(got, 90)),
+        "p99_ms": float(np.percentile(got, 99)),
+        "max_ms": float(got.max()),
+        "mean_ms": float(got.mean()),
+    }
+
+
 def run(
     messages: int = 1000,
     quick: bool = False,
     people: int = 10,
     gap_s: float = 0.008,
     node_params: dict[str, Any] | None = None,
+    floor: bool = True,
 ) -> dict[str, Any]:
     """Measure ``messages`` joystick-to-command round trips (200 with ``quick``); see the module docstring.
-    ``node_params`` adds node parameters (the ``node:`` section of the parameter file)."""
+    ``node_params`` adds node parameters (the ``node:`` section of the parameter file). With ``floor`` the
+    same measurement against an echo node (rclpy, same executor and QoS, no assistance) gives what the
+    transport and the executors alone cost on this machine now."""
     try:
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import Pose, PoseArray, Twist
-        from nav_msgs.msg import Odometry
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        from sensor_msgs.msg import Joy, LaserScan
+        import rclpy  # noqa: F401
+        import sensor_msgs.msg  # noqa: F401
     except ImportError as exc:  # pragma: no cover - depends on the installation
         raise ImportError(f"bench ros needs the ros extra: pip install 'wheelchair-assist[ros]' ({exc})") from exc
-
     if quick:
         messages = min(messages, 200)
     # Discovery stays on this machine; a domain of our own unless the caller chose one.
     domain = int(os.environ.get("ROS_DOMAIN_ID", str(60 + os.getpid() % 41)))
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_LOCALHOST_ONLY="1", ROS_DOMAIN_ID=str(domain))
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_LOCALHOST_ONLY="1")
-    ns = f"/wa_bench_{os.getpid()}"
-    beams, fov = 683, 240.0
-    rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / "bench_ros.yaml"
         params.write_text(yaml.safe_dump({"node": {"people_source": "topic", **(node_params or {})}}), encoding="utf-8")
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "wheelchair_assist.cli", "ros", "--params", str(params), "--ros-args", "-r",
-             f"__ns:={ns}"],
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )  # fmt: skip
-        ctx = Context()
-        rclpy.init(context=ctx, domain_id=domain)
-        node = Node("wheelchair_assist_bench", context=ctx, namespace=ns)
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        try:
-            joy_pub = node.create_publisher(Joy, "joy", 10)
-            scan_pub = node.create_publisher(LaserScan, "scan", 10)
-            odom_pub = node.create_publisher(Odometry, "odom", 10)
-            people_pub = node.create_publisher(PoseArray, "people", 10)
-            received: list[float] = []
-            node.create_subscription(Twist, "cmd_vel", lambda _m: received.append(time.perf_counter()), 10)
-            diags: list[Any] = []
-            node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
-
-            scan = LaserScan()
-            scan.header.frame_id = "laser"
-            ang = np.linspace(-math.radians(fov) / 2, math.radians(fov) / 2, beams)
-            scan.angle_min, scan.angle_max, scan.angle_increment = float(ang[0]), float(ang[-1]), float(ang[1] - ang[0])
-            scan.range_min, scan.range_max = 0.02, 5.6
-            scan.ranges = [float(v) for v in _corridor_ranges(beams, fov)]
-            odom = Odometry()
-            odom.header.frame_id = "odom"
-            odom.pose.pose.orientation.w = 1.0
-            crowd = PoseArray()
-            crowd.header.frame_id = "odom"
-            for x, y, th in _people(people, rng):
-                p = Pose()
-                p.position.x, p.position.y = x, y
-                p.orientation.z, p.orientation.w = math.sin(th / 2), math.cos(th / 2)
-                crowd.poses.append(p)
-            joy = Joy()
-            clock = node.get_clock()
-            due = {"odom": 0.0, "scan": 0.0, "people": 0.0}
-            periods = {"odom": 0.02, "scan": 0.1, "people": 0.1}
-
-            def feed() -> None:
-                now = time.perf_counter()
-                stamp = clock.now().to_msg()
-                for name, pub, msg in (
-                    ("odom", odom_pub, odom),
-                    ("scan", scan_pub, scan),
-                    ("people", people_pub, crowd),
-                ):
-                    if now >= due[name]:
-                        msg.header.stamp = stamp
-                        pub.publish(msg)
-                        due[name] = now + periods[name]
-
-            def spin_for(seconds: float) -> None:
-                end = time.perf_counter() + seconds
-                while True:
-                    feed()
-                    left = end - time.perf_counter()
-                    if left <= 0:
-                        return
-                    executor.spin_once(timeout_sec=min(left, 0.005))
-
-            def send_joy(k: int) -> None:
-                joy.header.stamp = clock.now().to_msg()
-                joy.axes = [0.1, 0.6 + 0.02 * (k % 2)]  # never at rest: every step blends a plan
-                joy_pub.publish(joy)
-
-            deadline = time.perf_counter() + 30.0
-            while node.count_subscribers(f"{ns}/joy") == 0 or node.count_publishers(f"{ns}/cmd_vel") == 0:
-                if time.perf_counter() > deadline or proc.poll() is not None:
-                    raise RuntimeError(f"the node did not start: {proc.stderr.read() if proc.stderr else ''}")
-                spin_for(0.05)
-            # Warm up: inputs flowing, the planner planning among the people, joystick steps.
-            for k in range(150):
-                send_joy(k)
-                spin_for(0.01)
-            spin_for(0.3)
-            first = _diag_values(diags[-1]) if diags else {}
-            latencies = np.full(messages, np.nan)
-            n_start = len(received)
-            for k in range(messages):
-                n0 = len(received)
-                t0 = time.perf_counter()
-                send_joy(k)
-                while len(received) == n0 and time.perf_counter() - t0 < 0.25:
-                    executor.spin_once(timeout_sec=0.25)
-                if len(received) > n0:
-                    latencies[k] = received[n0] - t0
-                spin_for(max(0.0, gap_s - (time.perf_counter() - t0)))
-            # Commands not caused by a joystick message (the watchdog timer's): none if the pacing works.
-            extra = len(received) - n_start - int(np.isfinite(latencies).sum())
-            diags.clear()
-            spin_for(1.2)
-            last = _diag_values(diags[-1]) if diags else {}
-        finally:
-            executor.shutdown()
-            node.destroy_node()
-            ctx.try_shutdown()
-            proc.send_signal(2)
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-    got = latencies[np.isfinite(latencies)] * 1e3
-    ours_p99 = float(np.percentile(got, 99)) if got.size else math.nan
+        ns = f"/wa_bench_{os.getpid()}"
+        cmd = [sys.executable, "-m", "wheelchair_assist.cli", "ros", "--params", str(params), "--ros-args", "-r",
+               f"__ns:={ns}"]  # fmt: skip
+        ours = _measure(cmd, ns, domain, env, messages, people, gap_s)
+    echo: dict[str, Any] | None = None
+    if floor:
+        ns_echo = f"/wa_bench_echo_{os.getpid()}"
+        cmd = [sys.executable, "-m", "wheelchair_assist.bench.ros", "--echo", "--ros-args", "-r", f"__ns:={ns_echo}"]
+        echo = _measure(cmd, ns_echo, domain, env, messages, people, gap_s)
+    stats = _stats(ours["latencies_ms"])
+    answered = int(np.isfinite(ours["latencies_ms"]).sum())
+    first, last = ours["first"], ours["last"]
 
     def delta(section: str, key: str) -> float:
         try:
@@ -205,21 +258,17 @@ def run(
 
     planner = last.get("planner", {})
     control = last.get("control", {})
-    return {
+    report: dict[str, Any] = {
         "benchmark": "ros",
         "messages": messages,
-        "answered": int(got.size),
+        "answered": answered,
         "people": people,
-        "beams": beams,
+        "beams": ours["beams"],
         "transport": "DDS on loopback (rmw_fastrtps_cpp), node and measurer in two processes",
-        "ours_p50_ms": float(np.percentile(got, 50)) if got.size else math.nan,
-        "ours_p90_ms": float(np.percentile(got, 90)) if got.size else math.nan,
-        "ours_p99_ms": ours_p99,
-        "ours_max_ms": float(got.max()) if got.size else math.nan,
-        "ours_mean_ms": float(got.mean()) if got.size else math.nan,
+        **{f"ours_{k}": v for k, v in stats.items()},
         "ours_node_step_p50_ms": float(control.get("step_p50_ms", "nan")),
         "ours_node_step_p99_ms": float(control.get("step_p99_ms", "nan")),
-        "extra_commands_during_run": extra,
+        "extra_commands_during_run": ours["extra"],
         "planner_cycles_during_run": delta("planner", "cycles"),
         "planner_rate_hz": float(planner.get("rate_hz", "nan")),
         "planner_cycle_p50_ms": float(planner.get("cycle_p50_ms", "nan")),
@@ -227,12 +276,16 @@ def run(
         "planner_groups": int(planner.get("groups", "0")),
         "peer": "Narayanan et al., IROS 2016: teleoperation to command, C++/ViSP, i7 laptop",
         "peer_latency_ms": PEER_MS,
-        "ratio": PEER_MS / ours_p99 if got.size else None,
+        "ratio": PEER_MS / stats["p99_ms"] if answered else None,
         "ratio_definition": "peer_latency_ms / ours_p99_ms",
         "target_p99_ms": TARGET_P99_MS,
-        "target_met": bool(got.size == messages and ours_p99 < TARGET_P99_MS),
-        "machine": machine(),
+        "target_met": bool(answered == messages and stats["p99_ms"] < TARGET_P99_MS),
+        "machine": {**machine(), "load_average": list(os.getloadavg())},
     }
+    if echo is not None:
+        report.update({f"floor_{k}": v for k, v in _stats(echo["latencies_ms"]).items()})
+        report["floor"] = "rclpy echo node (same transport, executor and QoS; no assistance)"
+    return report
 
 
 def render(report: dict[str, Any]) -> str:
@@ -246,6 +299,17 @@ def render(report: dict[str, Any]) -> str:
         ),
         ("paper (teleoperation to command)", "-", "-", f"{report['peer_latency_ms']:.1f}", "-"),
     ]
+    if "floor_p50_ms" in report:
+        rows.insert(
+            1,
+            (
+                "floor: rclpy echo node",
+                f"{report['floor_p50_ms']:.2f}",
+                f"{report['floor_p90_ms']:.2f}",
+                f"{report['floor_p99_ms']:.2f}",
+                f"{report['floor_max_ms']:.2f}",
+            ),
+        )
     lines = [
         table(rows, ("latency (ms)", "p50", "p90", "p99", "max")),
         f"{report['answered']} of {report['messages']} joystick messages answered; node's control step p50 "
@@ -261,3 +325,8 @@ def render(report: dict[str, Any]) -> str:
 
 
 __all__ = ["render", "run"]
+
+
+if __name__ == "__main__":  # the floor's echo node (see run)
+    if "--echo" in sys.argv:
+        sys.exit(_echo_main())
