@@ -288,6 +288,9 @@ def _cmd_ros(args: argparse.Namespace) -> int:
     except RecordingError as exc:
         print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:  # the planner process did not start
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 1
 
 
 def _cmd_ros_sim(args: argparse.Namespace) -> int:

@@ -152,7 +152,13 @@ class _PlannerProcess:
     def close(self) -> None:
         with contextlib.suppress(OSError, ValueError):
             self._conn.send(None)
-        self.process.join(timeout=5.0)
+        # A reply still on its way must be read, or the process could block writing it.
+        deadline = time.monotonic() + 5.0
+        while self.process.is_alive() and time.monotonic() < deadline:
+            with contextlib.suppress(EOFError, OSError):
+                if self._conn.poll(0.05):
+                    self._conn.recv()
+        self.process.join(timeout=1.0)
         if self.process.is_alive():
             self.process.terminate()
             self.process.join(timeout=5.0)
