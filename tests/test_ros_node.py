@@ -135,6 +135,19 @@ def test_a_silent_joystick_stops_the_chair_within_the_timeout(rig: Any) -> None:
     assert "stale" in r.status("input joy")["_message"]
 
 
+@pytest.mark.parametrize(("silent", "reason"), [("scan_on", "stale_scan"), ("odom_on", "stale_pose")])
+def test_a_silent_laser_or_odometry_stops_the_chair(rig: Any, silent: str, reason: str) -> None:
+    r = rig()
+    r.axes = [0.0, 0.8]
+    assert r.wait_until(lambda: len(r.states) > 0 and r.state_column("v")[-1] > 0.4, 6.0)
+    setattr(r, silent, False)
+    assert r.wait_until(lambda: r.stop_reasons[-1:] == [reason], 3.0)
+    assert r.wait_until(lambda: r.state_column("v")[-1] == 0.0, 3.0)
+    assert "stale" in r.status("input scan" if silent == "scan_on" else "input odom")["_message"]
+    setattr(r, silent, True)  # back: the chair may drive again
+    assert r.wait_until(lambda: r.state_column("v")[-1] > 0.1 and r.stop_reasons[-1] == "none", 4.0)
+
+
 def test_nan_ranges_do_not_change_the_output(rig: Any) -> None:
     # Without sharing the command is the user's: any change would come from the scan alone.
     r = rig({"sharing": {"policy": "none"}})
@@ -282,8 +295,8 @@ def test_people_from_a_topic_are_grouped_and_drawn(rig: Any) -> None:
     assert r.wait_until(lambda: r.assist.planner_report.groups >= 1, 6.0)
     assert r.assist.planner_report.people == 3
     assert r.wait_until(lambda: len(r.markers) >= 2, 4.0)
-    spaces = {m.ns for a in r.markers for m in a.markers}
-    assert {"social_contours", "people", "people_heading", "groups"} <= spaces
+    wanted = {"social_contours", "people", "people_heading", "groups", "goal", "path", "tree"}
+    assert r.wait_until(lambda: wanted <= {m.ns for a in list(r.markers) for m in a.markers}, 5.0)
     contours = [m for a in r.markers for m in a.markers if m.ns == "social_contours"]
     assert len({m.id for m in contours}) >= 4  # three personal spaces and the group's
     assert all(m.header.frame_id == "odom" and len(m.points) > 8 for m in contours)
