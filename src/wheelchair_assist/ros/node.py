@@ -34,6 +34,7 @@ from __future__ import annotations
 import array
 import contextlib
 import dataclasses
+import gc
 import math
 import multiprocessing
 import os
@@ -755,6 +756,10 @@ def run_node(params_path: str | Path | None, record: str | Path | None, ros_args
         sys.setswitchinterval(node.ncfg.switch_interval_s)
         executor.add_node(node.node)
         node.start()
+        # A full garbage collection of the ~70,000 objects loaded at start takes 30-50 ms, a stall of the
+        # control loop; frozen, they are never scanned again and collections stay short.
+        gc.collect()
+        gc.freeze()
         log = node.node.get_logger()
         log.info(
             f"wheelchair_assist: control {node.cfg.control_rate_hz:g} Hz, planner {node.ncfg.planner} "
