@@ -1,5 +1,6 @@
 """The whole loop over real DDS on one machine: ``wheelchair-assist ros`` (the node) and ``wheelchair-assist
-ros-sim`` (the simulated chair, laser and user), two processes, simulated time at a few times real time."""
+ros-sim`` (the simulated chair, laser and user), two processes (three with the planner's), simulated
+time at twice real time."""
 
 from __future__ import annotations
 
@@ -39,7 +40,8 @@ def test_ros_sim_drives_corridor_group_to_the_meeting_point(tmp_path: Path) -> N
     record = tmp_path / "run.mcap"
     node = cli(["ros", "--params", str(params), "--record", str(record), *ros_args, "-p", "use_sim_time:=true"], DOMAIN)
     try:
-        sim_args = ["ros-sim", "corridor_group", "--rate", "3", "--json", str(report), "--wait", "30", *ros_args]
+        # Twice real time: the planner (5 Hz of simulated time) must keep up on a busy 2-core machine.
+        sim_args = ["ros-sim", "corridor_group", "--rate", "2", "--json", str(report), "--wait", "30", *ros_args]
         sim = cli(sim_args, DOMAIN)
         try:
             out, err = sim.communicate(timeout=90)

@@ -39,7 +39,7 @@ class DemoTrace:
 def run_demo(duration: float = 14.0, seed: int = 0, policy: str = "proposed") -> DemoTrace:
     """Run the scripted pass and return its trace (the chair moves by exact arcs at 20 Hz)."""
     cfg = AssistantConfig().with_policy(policy)
-    assistant = Assistant(cfg, RiskRRT(cfg.planner, cfg.chair, cfg.social), rng=seed)
+    assistant = Assistant(cfg, RiskRRT(cfg.planner, cfg.chair, cfg.social, seed=seed), rng=seed)
     wall = np.array([[-2.0, 1.2, 14.0, 1.2], [14.0, 1.2, 14.0, -3.0]])
     person = (6.0, -0.9, np.pi / 2)
     people = [Person(*person)]

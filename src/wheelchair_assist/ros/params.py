@@ -145,7 +145,7 @@ class NodeConfig:
     tree_max_edges: int = 1500
     diagnostics_rate_hz: float = 1.0
     planner_process: bool = True
-    planner_nice: int = 10
+    planner_nice: int = 5
     switch_interval_s: float = 0.0005
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
 
