@@ -237,3 +237,13 @@ def test_a_plan_made_elsewhere_is_tracked_as_its_own() -> None:
         assert a.flags == b.flags and a.path is b.path
         pose = pose + DT * np.array([a.v * math.cos(pose[2]), a.v * math.sin(pose[2]), a.omega])
     assert planner_side.path is not None and a.v > 0.3
+
+
+def test_the_same_rng_gives_the_same_plans_without_a_reset() -> None:
+    from wheelchair_assist.planning import RiskRRT
+
+    def run(seed: int) -> list[float]:
+        a = Assistant(CFG, RiskRRT(CFG.planner, CFG.chair, CFG.social), rng=seed)
+        return [o.omega for o in drive(a, (0.1, 0.8), 30, segments=WALL_AHEAD)]
+
+    assert run(4) == run(4)

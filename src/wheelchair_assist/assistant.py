@@ -207,6 +207,10 @@ class Assistant:
         self.tracker = KanayamaTracker(self.config.tracking)
         self._rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         self.intention = IntentionEstimator(self.config.intention, self._rng)
+        if self.planner is not None:
+            # The planner draws from the same seed, so that an assistant built with `rng` is reproducible
+            # without a reset.
+            self.planner.reset(int(self._rng.integers(2**63)))
         self._path: TimedPath | None = None
         self._path_stamp = -math.inf
         self._last_t: float | None = None
