@@ -184,6 +184,16 @@ def _read_stick(joystick: object) -> tuple[float, float]:
     return (math.nan if x is None else x), (math.nan if y is None else y)
 
 
+@dataclass(frozen=True, eq=False)
+class PlanState:
+    """What the slow loop hands to the fast one: the path to track, the short-term goal estimate and the
+    plan's flags (:meth:`Assistant.plan_state`, :meth:`Assistant.use_plan`)."""
+
+    path: TimedPath | None
+    intention: IntentionEstimate
+    flags: frozenset[Flag]
+
+
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
     if points is None:
         return np.zeros((0, width)), 0
@@ -289,6 +299,10 @@ class Assistant:
         self.tracker = KanayamaTracker(self.config.tracking)
         self._rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         self.intention = IntentionEstimator(self.config.intention, self._rng)
+        if self.planner is not None:
+            # The planner draws from the same seed, so that an assistant built with `rng` is reproducible
+            # without a reset.
+            self.planner.reset(int(self._rng.integers(2**63)))
         self._path: TimedPath | None = None
         self._path_stamp = -math.inf
         self._last_t: float | None = None
@@ -323,6 +337,18 @@ class Assistant:
     @property
     def path(self) -> TimedPath | None:
         return self._path
+
+    def plan_state(self) -> PlanState:
+        """The result of the last :meth:`plan`, as :meth:`control` uses it."""
+        return PlanState(self._path, self.intention.last, self._plan_flags)
+
+    def use_plan(self, state: PlanState) -> None:
+        """Track a plan made by another assistant with the same configuration, for instance one whose
+        :meth:`plan` runs in another process so that the fast loop never shares an interpreter with the
+        planner. :meth:`control` then behaves as if this assistant had made that plan."""
+        self._path = state.path
+        self._plan_flags = state.flags
+        self.intention.adopt(state.intention)
 
     @property
     def scene(self) -> Scene:
@@ -668,4 +694,4 @@ def _with_flags(out: AssistOutput, flags: set[Flag]) -> AssistOutput:
     )
 
 
-__all__ = ["STOP_FLAGS", "AssistOutput", "Assistant", "Flag", "Observation", "PlanOutput"]
+__all__ = ["STOP_FLAGS", "AssistOutput", "Assistant", "Flag", "Observation", "PlanOutput", "PlanState"]
