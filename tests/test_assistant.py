@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -181,6 +182,8 @@ def test_raising_planner_does_not_block_control() -> None:
 
 
 nasty = st.floats(allow_nan=True, allow_infinity=True)
+#: Examples of the fuzz tests (CI: 120; a longer run: WHEELCHAIR_ASSIST_FUZZ_EXAMPLES=3000).
+FUZZ_EXAMPLES = int(os.environ.get("WHEELCHAIR_ASSIST_FUZZ_EXAMPLES", "120"))
 coordinate = st.one_of(st.floats(-30, 30), nasty)
 
 
@@ -276,7 +279,7 @@ def _bad_people(people: list[Person]) -> int:
     return bad
 
 
-@settings(max_examples=120)
+@settings(max_examples=FUZZ_EXAMPLES)
 @given(configs(), st.data())
 def test_fuzzed_steps_stay_within_limits(cfg: AssistantConfig, data: st.DataObject) -> None:
     """Whatever the inputs and the (valid) configuration: a finite command within the velocity and
@@ -365,7 +368,7 @@ def test_the_same_rng_gives_the_same_plans_without_a_reset() -> None:
     assert run(4) == run(4)
 
 
-@settings(max_examples=15)
+@settings(max_examples=max(15, FUZZ_EXAMPLES // 8))
 @given(st.integers(0, 2**32 - 1), st.sampled_from([0, 50, 3000]), st.sampled_from([1, 20000]))
 def test_fuzzed_crowds_and_huge_scans_with_riskrrt(seed: int, n_people: int, n_points: int) -> None:
     """Thousands of people (duplicates, NaN velocities) and huge scans with the real planner: the command

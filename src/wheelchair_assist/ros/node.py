@@ -166,6 +166,9 @@ class _PlannerProcess:
         self._conn.close()
 
 
+_STAMP_PROBLEMS = {"out_of_order": "older than the previous one", "future_stamp": "ahead of the node's clock"}
+
+
 def _qos(depth: int, reliable: bool, latched: bool = False) -> QoSProfile:
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
@@ -354,8 +357,9 @@ class AssistNode:
         st = self.joy_stats
         st.meter.tick(now)
         self._raw("/input/joy", "sensor_msgs/msg/Joy", msg, now)
-        if not st.in_order(stamp_seconds(msg.header)):
-            st.reject("out_of_order", "joy stamp older than the previous one")
+        problem = st.stamp_problem(stamp_seconds(msg.header), now)
+        if problem is not None:
+            st.reject(problem, f"joy stamp {_STAMP_PROBLEMS[problem]}")
             return
         try:
             jx, jy = joy_axes(msg.axes, msg.buttons, self.ncfg.joy)
@@ -366,7 +370,9 @@ class AssistNode:
             # Passed on: the core reads a non-finite stick as at rest (a stop) and reports it.
             st.reject("joy_values", f"joy axes ({jx}, {jy}) are not finite")
         self._inputs = dataclasses.replace(self._inputs, joystick=(jx, jy), joystick_t=now)
-        if self.ncfg.control_on_joy:
+        # A joystick message runs a step at once (the lowest latency), but not within half a period of the
+        # last step: a flood of messages (10x the rate) would otherwise run the loop at the flood's rate.
+        if self.ncfg.control_on_joy and now - self._last_step_t >= 0.5 * self._period:
             self._control_step(now, "joy")
 
     def _on_scan(self, msg: Any) -> None:
@@ -374,8 +380,9 @@ class AssistNode:
         st = self.scan_stats
         st.meter.tick(now)
         self._raw("/scan", "sensor_msgs/msg/LaserScan", msg, now)
-        if not st.in_order(stamp_seconds(msg.header)):
-            st.reject("out_of_order", "scan stamp older than the previous one")
+        problem = st.stamp_problem(stamp_seconds(msg.header), now)
+        if problem is not None:
+            st.reject(problem, f"scan stamp {_STAMP_PROBLEMS[problem]}")
             return
         try:
             scan = laser_scan(msg, self._mount, stamp=now)
@@ -396,8 +403,9 @@ class AssistNode:
         st = self.odom_stats
         st.meter.tick(now)
         self._raw("/input/odom", "nav_msgs/msg/Odometry", msg, now)
-        if not st.in_order(stamp_seconds(msg.header)):
-            st.reject("out_of_order", "odometry stamp older than the previous one")
+        problem = st.stamp_problem(stamp_seconds(msg.header), now)
+        if problem is not None:
+            st.reject(problem, f"odometry stamp {_STAMP_PROBLEMS[problem]}")
             return
         try:
             odom = odometry(msg)
@@ -411,8 +419,9 @@ class AssistNode:
         st = self.people_stats
         st.meter.tick(now)
         self._raw("/input/people", "geometry_msgs/msg/PoseArray", msg, now)
-        if not st.in_order(stamp_seconds(msg.header)):
-            st.reject("out_of_order", "people stamp older than the previous one")
+        problem = st.stamp_problem(stamp_seconds(msg.header), now)
+        if problem is not None:
+            st.reject(problem, f"people stamp {_STAMP_PROBLEMS[problem]}")
             return
         inp = self._inputs
         in_chair = msg.header.frame_id == self.ncfg.base_frame

@@ -42,6 +42,10 @@ class RateMeter:
         return now - self.last
 
 
+#: How far ahead of the node's clock (s) a header stamp may be (clocks of two machines differ a little).
+FUTURE_TOLERANCE_S = 1.0
+
+
 @dataclass
 class InputStats:
     """One input topic: arrivals, rejections by kind, out-of-order stamps."""
@@ -54,6 +58,18 @@ class InputStats:
     def reject(self, kind: str, reason: str) -> None:
         self.rejected[kind] += 1
         self.last_error = reason
+
+    def stamp_problem(self, stamp: float, now: float) -> str | None:
+        """What is wrong with a header ``stamp`` (s) at the node's time ``now``: ``"future_stamp"`` when
+        it is more than :data:`FUTURE_TOLERANCE_S` ahead of the clock (it is rejected and does not move
+        the order check: one such message would otherwise make every later one "out of order" until
+        the clock caught up), ``"out_of_order"`` when older than the last accepted one, else None (and
+        the stamp is the last accepted). An unset stamp (0) is accepted without the checks."""
+        if stamp == 0.0:
+            return None
+        if math.isfinite(now) and stamp > now + FUTURE_TOLERANCE_S:
+            return "future_stamp"
+        return None if self.in_order(stamp) else "out_of_order"
 
     def in_order(self, stamp: float) -> bool:
         """Whether a header ``stamp`` (s) is not older than the last accepted one; an unset stamp (0)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from ..config import ConfigError
 from ..control import IMPAIRMENTS
 
-#: Longest trial (s): ten days of simulated time.
-MAX_TIMEOUT = 864_000.0
+#: Longest trial (s): about 116 days of simulated time (the benchmarks run "endless" trials of 1e6 s).
+MAX_TIMEOUT = 1.0e7
 
 
 def _check_positive(obj: object, *names: str) -> None:
