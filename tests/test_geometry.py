@@ -148,4 +148,3 @@ def test_timed_path_reference_follows_arcs() -> None:
     assert path.after(1.25).t[0] == 1.0
     with pytest.raises(ValueError, match="increase"):
         TimedPath.from_rows(np.array([[0, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0]]))
-
