@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import AssistantConfig
+from .config import AssistantConfig, ConfigError
 from .control import KanayamaTracker, axes_to_command, joystick_direction, read_axes
 from .danger import danger_distance_from_config, free_goals
 from .geometry import BoolArray, FloatArray, TimedPath
-from .intention import IntentionEstimate, IntentionEstimator
+from .intention import GoalModel, IntentionEstimate, IntentionEstimator
 from .planning import Planner, PlanRequest, PlanResult, PlanStatus, Scene
 from .sharing import ALPHA_V_MAX, assistance_gains, blend, clip_command
 from .social import Group, Person, SocialScene
@@ -177,6 +177,10 @@ class Assistant:
 
     ``planner`` is any :class:`~wheelchair_assist.planning.Planner`; without one the assistant tracks
     nothing and brakes its share (``v_r = 0``). ``rng`` seeds the random short-term goals.
+    ``goal_model`` (a :class:`~wheelchair_assist.intention.GoalModel`, e.g. from a user profile) is
+    required by ``intention.prior = "learned"``: it gives the pre-set goals' prior and bearings, and
+    when the short-term goal is a pre-set goal the planner is sent to the model's waypoint on the way
+    to it (a goal in another room is not a target a local planner can reach straight).
     """
 
     def __init__(
@@ -185,12 +189,20 @@ class Assistant:
         planner: Planner | None = None,
         *,
         rng: int | np.random.Generator | None = None,
+        goal_model: GoalModel | None = None,
     ) -> None:
         self.config = config if config is not None else AssistantConfig()
+        if self.config.intention.prior == "learned" and goal_model is None:
+            raise ConfigError(
+                "intention.prior: 'learned' needs a goal model: load a user profile (--profile PROFILE)",
+                "intention.prior",
+            )
         self.planner = planner
         self.tracker = KanayamaTracker(self.config.tracking)
         self._rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-        self.intention = IntentionEstimator(self.config.intention, self._rng)
+        self.intention = IntentionEstimator(self.config.intention, self._rng, goal_model)
+        self._waypoint: FloatArray | None = None
+        self._waypoint_goal: FloatArray | None = None
         self._path: TimedPath | None = None
         self._path_stamp = -math.inf
         self._last_t: float | None = None
@@ -208,6 +220,8 @@ class Assistant:
         """Forget the goal, the plan and the last command; reseed the goal draws (and the planner)."""
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.intention.reset(self._rng)
+        self._waypoint = None
+        self._waypoint_goal = None
         if self.planner is not None:
             self.planner.reset(int(self._rng.integers(2**63)))
         self._path = None
@@ -297,7 +311,8 @@ class Assistant:
             # Under the proposed sharing the user keeps at least (1 - alpha_v) of the speed: tell the planner.
             v_op = axes_to_command(reading.jx, reading.jy, self.config.chair)[0]
             keep = 0.0 if self.config.sharing.policy == "uniform" else (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
-            request = PlanRequest(obs.t, pose, velocity, estimate.goal, scene, min_speed=keep)
+            target = self._target(pose, estimate)
+            request = PlanRequest(obs.t, pose, velocity, target, scene, min_speed=keep)
             try:
                 result = self.planner.plan(request)
             except Exception as exc:  # the control loop must survive any planner fault
@@ -440,6 +455,22 @@ class Assistant:
         return out
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    def _target(self, pose: FloatArray, estimate: IntentionEstimate) -> FloatArray:
+        """Where the planner goes: the short-term goal, or the goal model's waypoint toward a pre-set goal."""
+        assert estimate.goal is not None
+        model = self.intention.model
+        if model is None or estimate.is_random:
+            self._waypoint = self._waypoint_goal = None
+            return estimate.goal
+        same = self._waypoint_goal is not None and bool(np.allclose(self._waypoint_goal, estimate.goal))
+        way = model.waypoint(pose, estimate.goal, self._waypoint if same else None)
+        self._waypoint = None if way is None else np.asarray(way, dtype=float).reshape(3)
+        self._waypoint_goal = np.asarray(estimate.goal, dtype=float).copy()
+        if self._waypoint is None or not np.isfinite(self._waypoint).all():
+            self._waypoint = None
+            return estimate.goal
+        return self._waypoint
 
     def _smooth_reference(self, v_r: float, omega_r: float, dt: float) -> tuple[float, float]:
         """First-order low-pass (time constant ``tracking.smoothing_s``) on the assistance's command: each

@@ -162,7 +162,8 @@ class DangerConfig:
         _positive(self, "user_path_step")
 
 
-PriorKind = Literal["linear", "inverse"]
+PriorKind = Literal["linear", "inverse", "learned"]
+PRIORS: tuple[str, ...] = ("linear", "inverse", "learned")
 
 
 @dataclass(frozen=True)
@@ -170,7 +171,9 @@ class IntentionConfig:
     """Short-term goal estimation (DESIGN 5).
 
     ``prior = "linear"`` is the paper's simulation prior ``max(0, 1 - d / prior_range)``; ``"inverse"``
-    is eq. 6, ``1 / d``. ``delta`` is the random goal's prior. A kept goal is abandoned when the
+    is eq. 6, ``1 / d``; ``"learned"`` takes ``P(X_i | X_t)`` from a goal model learned from the user's
+    driving (a user profile, :mod:`wheelchair_assist.learning`), which the assistant must then be given.
+    ``delta`` is the random goal's prior. A kept goal is abandoned when the
     joystick points more than ``reject_angle`` (rad) away from it; a random goal is drawn among
     ``goal_tries`` candidates so that it lies in free space.
     """
@@ -193,7 +196,7 @@ class IntentionConfig:
             raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")
         if self.phi_r > math.pi:
             raise ConfigError(f"phi_r is a half-angle in rad, at most pi, got {self.phi_r}", "phi_r")
-        _choice(self, "prior", ("linear", "inverse"))
+        _choice(self, "prior", PRIORS)
         _unit_interval(self, "delta", open_low=True)
         if self.d_min >= self.d_max:
             raise ConfigError(f"d_min ({self.d_min}) must be < d_max ({self.d_max})", "d_min")
@@ -540,6 +543,7 @@ def to_mapping(cfg: Any) -> Any:
 
 __all__ = [
     "POLICIES",
+    "PRIORS",
     "AssistantConfig",
     "ChairConfig",
     "ConfigError",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -19,6 +20,28 @@ from .geometry import BoolArray, FloatArray, wrap_angle
 
 FreeSpace = Callable[[FloatArray], BoolArray]
 """A predicate on candidate goal positions ``(M, 2)``: which can the chair reach (``(M,)`` bool)."""
+
+
+@runtime_checkable
+class GoalModel(Protocol):
+    """What a model of the user's goals learned from their driving (``intention.prior = "learned"``)
+    tells the estimator and the assistant about the pre-set goals ``(G, 3)`` for the chair at
+    ``pose (3,)``. Goals the model does not know get the distance prior, the straight bearing and no
+    waypoint."""
+
+    def prior(self, pose: FloatArray, goals: FloatArray) -> FloatArray:
+        """``(G,)`` non-negative prior ``P(X_i | X_t)`` of each goal."""
+        ...
+
+    def bearings(self, pose: FloatArray, goals: FloatArray) -> FloatArray:
+        """``(G,)`` world bearing (rad) of the way to each goal from ``pose`` (around walls, along the
+        user's habitual path); NaN where the model has none (the straight bearing is used)."""
+        ...
+
+    def waypoint(self, pose: FloatArray, goal: FloatArray, previous: FloatArray | None) -> FloatArray | None:
+        """A local target ``(3,)`` on the way to ``goal`` within the planner's reach (``previous`` is the
+        last one returned for the same goal, for hysteresis), or ``None`` to plan to the goal itself."""
+        ...
 
 
 def sample_sector(
@@ -64,15 +87,20 @@ def sample_random_goal(
         cand = sample_sector(pose, phi_star, half, cfg, rng, cfg.goal_tries)
 
 
-def likelihood(pose: FloatArray, phi_star: float, goals: FloatArray) -> FloatArray:
+def likelihood(pose: FloatArray, phi_star: float, goals: FloatArray, bearings: FloatArray | None = None) -> FloatArray:
     """Normalised joystick-direction likelihood ``(G,)`` of goals ``(G, 2+)`` (eq. 4, corrected).
 
     ``L_i = max(0, 1 - |phi_i| / pi)`` with ``phi_i`` the wrapped angle between the joystick direction
     ``phi_star`` and the bearing to goal ``i``; normalised to sum to 1 (uniform if all are 0).
+    ``bearings (G,)`` (rad, optional) replace the straight bearings where finite (a goal model's way
+    around walls).
     """
     p = np.asarray(pose, dtype=float).reshape(3)
     g = np.asarray(goals, dtype=float).reshape(len(goals), -1)
     bearing = np.arctan2(g[:, 1] - p[1], g[:, 0] - p[0])
+    if bearings is not None:
+        b = np.asarray(bearings, dtype=float).reshape(-1)
+        bearing = np.where(np.isfinite(b), b, bearing)
     phi = np.abs(wrap_angle(bearing - phi_star))
     raw = np.maximum(0.0, 1.0 - phi / math.pi)
     total = raw.sum()
@@ -83,7 +111,7 @@ def preset_prior(distances: FloatArray, kind: str, prior_range: float) -> FloatA
     """Unnormalised prior ``(G,)`` of pre-set goals at ``distances`` (m) from the chair.
 
     ``linear``: ``max(0, 1 - d / prior_range)`` (the paper's simulation); ``inverse``: ``1 / d`` (eq. 6,
-    with ``d`` floored at 1 cm).
+    with ``d`` floored at 1 cm). (``learned`` priors come from a :class:`GoalModel`, not from distances.)
     """
     d = np.asarray(distances, dtype=float)
     if kind == "linear":
@@ -99,20 +127,38 @@ def posterior(
     random_goal: FloatArray | None,
     preset_goals: FloatArray,
     cfg: IntentionConfig,
+    model: GoalModel | None = None,
 ) -> FloatArray:
     """Posterior ``(G,)`` over ``[X_r, X_1..X_n]`` (the random goal first when given), summing to 1.
 
-    The random goal's prior is ``delta``; the pre-set goals' prior follows ``cfg.prior``. When every
-    product is 0 the random goal (or a uniform choice) takes it all.
+    The random goal's prior is ``delta``; the pre-set goals' prior follows ``cfg.prior``: with
+    ``learned`` it is ``model.prior``, the likelihood takes the model's bearings, and a pre-set goal
+    whose bearing is more than ``reject_angle`` from the joystick direction gets 0. When every product
+    is 0 the random goal (or a uniform choice) takes it all.
     """
     p = np.asarray(pose, dtype=float).reshape(3)
     presets = np.asarray(preset_goals, dtype=float).reshape(-1, 3)
     goals = presets if random_goal is None else np.vstack([np.asarray(random_goal).reshape(1, 3), presets])
     if goals.shape[0] == 0:
         return np.zeros(0)
-    lik = likelihood(p, phi_star, goals)
-    d = np.hypot(presets[:, 0] - p[0], presets[:, 1] - p[1])
-    prior = preset_prior(d, cfg.prior, cfg.prior_range)
+    bearings = None
+    if cfg.prior == "learned":
+        if model is None:
+            raise ValueError("intention.prior 'learned' needs a goal model (a user profile)")
+        prior = np.maximum(np.asarray(model.prior(p, presets), dtype=float).reshape(presets.shape[0]), 0.0)
+        prior = np.where(np.isfinite(prior), prior, 0.0)
+        if presets.shape[0]:
+            b = np.asarray(model.bearings(p, presets), dtype=float).reshape(presets.shape[0])
+            bearings = b if random_goal is None else np.concatenate([[np.nan], b])
+    else:
+        d = np.hypot(presets[:, 0] - p[0], presets[:, 1] - p[1])
+        prior = preset_prior(d, cfg.prior, cfg.prior_range)
+    lik = likelihood(p, phi_star, goals, bearings)
+    if bearings is not None:
+        # With a learned prior a pre-set goal the abandon rule would reject at once is no candidate: its
+        # strong prior would otherwise win, be abandoned at the next update and win again.
+        off = np.abs(wrap_angle(bearings - phi_star))
+        lik = np.where(np.isfinite(off) & (off > cfg.reject_angle), 0.0, lik)
     if random_goal is not None:
         prior = np.concatenate([[cfg.delta], prior])
     post = lik * prior
@@ -166,12 +212,17 @@ class IntentionEstimator:
 
     Each :meth:`update` with a joystick away from rest recomputes the confidence of the kept goal; a new
     goal is drawn (random goal + posterior over all candidates) only when the rule asks for one. With the
-    joystick at rest the goal is kept and the confidence left as it was.
+    joystick at rest the goal is kept and the confidence left as it was. ``model`` (a
+    :class:`GoalModel`) is required by ``cfg.prior = "learned"`` and used only then: its bearings also
+    decide when a kept pre-set goal is abandoned.
     """
 
-    def __init__(self, cfg: IntentionConfig, rng: np.random.Generator) -> None:
+    def __init__(self, cfg: IntentionConfig, rng: np.random.Generator, model: GoalModel | None = None) -> None:
+        if cfg.prior == "learned" and model is None:
+            raise ValueError("intention.prior 'learned' needs a goal model (a user profile)")
         self.cfg = cfg
         self.rng = rng
+        self.model = model if cfg.prior == "learned" else None
         self.state = IntentionState()
         self._last = IntentionEstimate(goal=None, confidence=0.0)
 
@@ -211,10 +262,14 @@ class IntentionEstimator:
         dist = None if st.goal is None else math.hypot(st.goal[0] - p[0], st.goal[1] - p[1])
         off = 0.0
         if st.goal is not None and dist is not None and dist > 1e-9:
-            off = abs(float(wrap_angle(math.atan2(st.goal[1] - p[1], st.goal[0] - p[0]) - phi_star)))
+            bearing = math.atan2(st.goal[1] - p[1], st.goal[0] - p[0])
+            if self.model is not None and not st.is_random:
+                way = float(np.asarray(self.model.bearings(p, st.goal.reshape(1, 3)), dtype=float).reshape(-1)[0])
+                bearing = way if math.isfinite(way) else bearing
+            off = abs(float(wrap_angle(bearing - phi_star)))
         if needs_new_goal(dist, st.d0, self.cfg, off):
             x_r = sample_random_goal(p, phi_star, self.cfg, self.rng, is_free)
-            post = posterior(p, phi_star, x_r, presets, self.cfg)
+            post = posterior(p, phi_star, x_r, presets, self.cfg, self.model)
             candidates = np.vstack([x_r[None, :], presets])
             k = int(np.argmax(post))
             goal = candidates[k].copy()
@@ -234,7 +289,7 @@ class IntentionEstimator:
             rival = np.array([p[0] + r_mid * math.cos(phi_star), p[1] + r_mid * math.sin(phi_star), phi_star])
             k = st.preset_index + 1 if 0 <= st.preset_index < presets.shape[0] else -1
         candidates = np.vstack([rival[None, :], presets])
-        post = posterior(p, phi_star, rival, presets, self.cfg)
+        post = posterior(p, phi_star, rival, presets, self.cfg, self.model)
         conf = float(post[k]) if k >= 0 and post.size else 0.0
         self._last = IntentionEstimate(st.goal, conf, candidates, post, st.is_random, renewed=False)
         return self._last
@@ -242,6 +297,7 @@ class IntentionEstimator:
 
 __all__ = [
     "FreeSpace",
+    "GoalModel",
     "IntentionEstimate",
     "IntentionEstimator",
     "IntentionState",

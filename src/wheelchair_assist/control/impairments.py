@@ -170,6 +170,44 @@ class ReducedRange:
 
 
 @dataclass
+class OverSteer:
+    """Turns harder than meant, both ways: ``omega_op = gain * omega_int`` with ``gain > 1`` (the chair
+    overshoots, the person corrects: weaving)."""
+
+    gain: float = 1.8
+    name: str = "oversteer"
+
+    def __post_init__(self) -> None:
+        if not self.gain > 1.0:
+            raise ValueError(f"oversteer: gain must be > 1, got {self.gain}")
+
+    def reset(self, rng: np.random.Generator) -> None:
+        return None
+
+    def apply(self, v: float, omega: float, dt: float) -> FilterOutput:
+        return FilterOutput(v, omega * self.gain)
+
+
+@dataclass
+class UnderSteer:
+    """Turns less than meant, both ways: ``omega_op = gain * omega_int`` with ``0 < gain < 1`` (wide
+    turns that cut close to walls and people)."""
+
+    gain: float = 0.5
+    name: str = "understeer"
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.gain < 1.0:
+            raise ValueError(f"understeer: gain must be in (0, 1), got {self.gain}")
+
+    def reset(self, rng: np.random.Generator) -> None:
+        return None
+
+    def apply(self, v: float, omega: float, dt: float) -> FilterOutput:
+        return FilterOutput(v, omega * self.gain)
+
+
+@dataclass
 class WhiteNoise:
     """Gaussian noise of ``sigma_v`` (m/s) and ``sigma_omega`` (rad/s) on every step."""
 
@@ -215,6 +253,8 @@ IMPAIRMENTS: dict[str, type] = {
     "lag": ReactionLag,
     "reduced-range": ReducedRange,
     "noise": WhiteNoise,
+    "oversteer": OverSteer,
+    "understeer": UnderSteer,
 }
 
 
@@ -244,10 +284,12 @@ __all__ = [
     "JoystickFilter",
     "LeftWeakSignal",
     "NoImpairment",
+    "OverSteer",
     "ReactionLag",
     "ReducedRange",
     "RightWeakSignal",
     "Tremor",
+    "UnderSteer",
     "WhiteNoise",
     "make_impairment",
 ]

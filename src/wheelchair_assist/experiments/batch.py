@@ -18,6 +18,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from ..config import POLICIES
+from ..intention import GoalModel
 from ..sim import Episode, Trace, World, aggregate, mean_ci95, trial_metrics
 
 #: The paper's Table I (DESIGN 10): framework -> (AvgC, AvgS, AvgEx), 5 trials each.
@@ -73,11 +74,16 @@ class BatchResult:
 
 
 def _run_chunk(
-    world: World, framework: str, planner: str, user: str, jobs: Sequence[tuple[int, int, bool]]
+    world: World,
+    framework: str,
+    planner: str,
+    user: str,
+    jobs: Sequence[tuple[int, int, bool]],
+    goal_model: GoalModel | None = None,
 ) -> list[TrialOutput]:
     out = []
     for trial, seed, keep in jobs:
-        ep = Episode(world, framework, planner, impairment=user, frames=keep)
+        ep = Episode(world, framework, planner, impairment=user, frames=keep, goal_model=goal_model)
         res = ep.run(seed)
         m = trial_metrics(res, world.dt, world.sim.moving_threshold)
         m["outcome"] = res.outcome.value  # type: ignore[assignment]
@@ -121,8 +127,10 @@ def run_batch(
     workers: int = 1,
     animate_trial: int | None = 0,
     progress: Callable[[int], None] | None = None,
+    goal_model: GoalModel | None = None,
 ) -> BatchResult:
-    """Run ``trials`` trials of each framework; ``animate_trial`` keeps the full trace of that trial."""
+    """Run ``trials`` trials of each framework; ``animate_trial`` keeps the full trace of that trial.
+    ``goal_model`` (a user profile's learned goals) goes to every trial's assistant."""
     for f in frameworks:
         if f not in POLICIES:
             raise ValueError(f"unknown framework {f!r}; expected one of {', '.join(POLICIES)}")
@@ -141,13 +149,13 @@ def run_batch(
     outputs: list[TrialOutput] = []
     if workers == 1:
         for f, jobs in tasks:
-            got = _run_chunk(world, f, planner, user, jobs)
+            got = _run_chunk(world, f, planner, user, jobs, goal_model)
             outputs.extend(got)
             if progress is not None:
                 progress(len(got))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_run_chunk, world, f, planner, user, jobs) for f, jobs in tasks]
+            futures = [pool.submit(_run_chunk, world, f, planner, user, jobs, goal_model) for f, jobs in tasks]
             for fut in futures:
                 got = fut.result()
                 outputs.extend(got)

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..assistant import Assistant, AssistOutput, Observation
 from ..geometry import FloatArray, Footprint, point_segment_distances, points_in_polygons, segments_intersect
+from ..intention import GoalModel
 from ..planning import make_planner, planner_names
 from ..recording import Recorder
 from ..social import Group, Person, SocialScene
@@ -129,7 +130,8 @@ class Episode:
 
     ``impairment`` overrides the user's impairment; ``human_motion`` and ``user`` replace the default
     people model and driver (any :class:`HumanMotion`, :class:`UserModel`). ``frames`` keeps the
-    people and scans of every step in the trace (for animations).
+    people and scans of every step in the trace (for animations). ``goal_model`` goes to the
+    :class:`~wheelchair_assist.Assistant` (a learned goal prior, needed by ``intention.prior: learned``).
     """
 
     def __init__(
@@ -142,6 +144,7 @@ class Episode:
         human_motion: HumanMotion | None = None,
         user: UserModel | None = None,
         frames: bool = False,
+        goal_model: GoalModel | None = None,
     ) -> None:
         if impairment is not None:
             world = world.with_user(impairment)
@@ -150,7 +153,7 @@ class Episode:
         self.cfg = world.assistant.with_policy(policy)
         name = planner if planner is not None else (world.planner if world.planner is not None else default_planner())
         self.planner_name = name
-        self.assistant = Assistant(self.cfg, make_planner(name, self.cfg), rng=0)
+        self.assistant = Assistant(self.cfg, make_planner(name, self.cfg), rng=0, goal_model=goal_model)
         self.footprint = self.cfg.chair.footprint
         sf = world.social_force
         self.people_walls = WallIndex(world.walls.segments, sf.wall_cutoff, sf.cell_size) if len(world.walls) else None

@@ -5,7 +5,10 @@ a waypoint route at a speed, looping or not), groups (standing members facing a 
 walking together), people replayed from an ETH/UCY recording (``frame ped_id x y``, resampled to the
 control step), the chair (start pose, the route its simulated user follows, the goal that ends a
 trial), the pre-set goals the assistant knows (for instance a group's meeting point), and the
-parameters of the assistant, the user, the laser, the social-force model and the episode. Every error
+parameters of the assistant, the user, the laser, the social-force model and the episode. A
+multi-destination scenario also names ``places`` the simulated user drives between (with how often it
+picks each), a ``roadmap`` of waypoints joined by edges that its routes follow, and how its ``trips``
+go (one-off stops on the way); see :mod:`wheelchair_assist.sim.trips`. Every error
 names the file, the key and what was expected. See ``scenarios/*.yaml`` in the package for examples.
 """
 
@@ -194,6 +197,85 @@ class ChairSpec:
 
 
 @dataclass(frozen=True)
+class PlaceSpec:
+    """A place the simulated user drives to: ``pose`` ``[x, y, theta]`` (theta: the heading on arrival),
+    reached from the roadmap ``node``; ``weight`` (>= 0, relative) is how often the user picks it as a
+    destination (0: never)."""
+
+    name: str = ""
+    pose: tuple[float, float, float] | None = None
+    node: str = ""
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ConfigError("name is required (a place's name)", "name")
+        if self.pose is None or not _finite_all(self.pose):
+            raise ConfigError("pose is required: finite [x (m), y (m), theta (rad)]", "pose")
+        if not self.node:
+            raise ConfigError("node is required: the roadmap node the place is reached from", "node")
+        if not (math.isfinite(self.weight) and self.weight >= 0.0):
+            raise ConfigError(f"weight must be a finite number >= 0, got {self.weight}", "weight")
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A roadmap waypoint ``at`` ``[x, y]`` (m)."""
+
+    name: str = ""
+    at: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ConfigError("name is required (a roadmap node's name)", "name")
+        if self.at is None or not _finite_all(self.at):
+            raise ConfigError("at is required: finite [x, y] (m)", "at")
+
+
+@dataclass(frozen=True)
+class RoadmapSpec:
+    """Waypoints (``nodes``) and the straight, collision-free ``edges`` between them (pairs of names)."""
+
+    nodes: tuple[NodeSpec, ...] = ()
+    edges: tuple[tuple[str, str], ...] = ()
+
+    def __post_init__(self) -> None:
+        names = [n.name for n in self.nodes]
+        seen: set[str] = set()
+        for i, name in enumerate(names):
+            if name in seen:
+                raise ConfigError(f"node name {name!r} is used twice", f"nodes[{i}].name")
+            seen.add(name)
+        for i, (a, b) in enumerate(self.edges):
+            for end in (a, b):
+                if end not in seen:
+                    raise ConfigError(f"node {end!r} is not in nodes (names: {', '.join(names) or 'none'})", f"edges[{i}]")
+            if a == b:
+                raise ConfigError(f"an edge joins {a!r} to itself", f"edges[{i}]")
+
+
+@dataclass(frozen=True)
+class TripsSpec:
+    """How the simulated user's trips between places go: with probability ``pause_probability`` a trip
+    has one one-off stop (the stick at rest for ``pause_s`` ``[low, high]`` s) at a point drawn in the
+    ``pause_span`` ``[low, high]`` fraction of the route's length."""
+
+    pause_probability: float = 0.0
+    pause_s: tuple[float, float] = (3.0, 6.0)
+    pause_span: tuple[float, float] = (0.25, 0.75)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.pause_probability) and 0.0 <= self.pause_probability <= 1.0):
+            raise ConfigError(f"pause_probability must be in [0, 1], got {self.pause_probability}", "pause_probability")
+        lo, hi = self.pause_s
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+            raise ConfigError(f"pause_s must be [low, high] s with 0 < low <= high, got {[lo, hi]}", "pause_s")
+        lo, hi = self.pause_span
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi <= 1.0):
+            raise ConfigError(f"pause_span must be [low, high] with 0 <= low <= high <= 1, got {[lo, hi]}", "pause_span")
+
+
+@dataclass(frozen=True)
 class ScenarioSpec:
     """A scenario file as read (see the module docstring). ``planner`` optionally names the planner."""
 
@@ -211,8 +293,20 @@ class ScenarioSpec:
     social_force: SocialForceConfig = field(default_factory=SocialForceConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     planner: str | None = None
+    places: tuple[PlaceSpec, ...] = ()
+    roadmap: RoadmapSpec = field(default_factory=RoadmapSpec)
+    trips: TripsSpec = field(default_factory=TripsSpec)
 
     def __post_init__(self) -> None:
+        node_names = {n.name for n in self.roadmap.nodes}
+        place_names: set[str] = set()
+        for i, place in enumerate(self.places):
+            if place.name in place_names:
+                raise ConfigError(f"place name {place.name!r} is used twice", f"places[{i}].name")
+            place_names.add(place.name)
+            if place.node not in node_names:
+                known = ", ".join(sorted(node_names)) or "none"
+                raise ConfigError(f"node {place.node!r} is not in roadmap.nodes (names: {known})", f"places[{i}].node")
         ids = [p.id for p in self.people]
         seen: set[int] = set()
         for i, pid in enumerate(ids):
@@ -264,6 +358,9 @@ class World:
     sim: SimConfig
     planner: str | None
     dt: float
+    places: tuple[PlaceSpec, ...] = ()
+    roadmap: RoadmapSpec = field(default_factory=RoadmapSpec)
+    trips: TripsSpec = field(default_factory=TripsSpec)
 
     @property
     def steps(self) -> int:
@@ -479,6 +576,9 @@ def build_world(spec: ScenarioSpec, source: Path, data_dir: Path | None = None) 
         sim=spec.sim,
         planner=spec.planner,
         dt=dt,
+        places=spec.places,
+        roadmap=spec.roadmap,
+        trips=spec.trips,
     )
 
 
@@ -505,10 +605,14 @@ __all__ = [
     "ChairSpec",
     "GoalSpec",
     "GroupSpec",
+    "NodeSpec",
     "ObstacleSpec",
     "PersonSpec",
+    "PlaceSpec",
     "ReplaySpec",
+    "RoadmapSpec",
     "ScenarioSpec",
+    "TripsSpec",
     "WallSpec",
     "World",
     "WorldSpec",

@@ -150,6 +150,11 @@ class RouteDriver:
         self._s = 0.0
         self.impairment.reset(rng)
 
+    @property
+    def progress(self) -> float:
+        """Arc length (m) of the route reached so far (it never goes back)."""
+        return self._s
+
     def intended(self, pose: FloatArray, dt: float) -> tuple[float, float]:
         """The command the person means, ``(v_int, omega_int)``, for the chair at ``pose (3,)``."""
         c = self.cfg
