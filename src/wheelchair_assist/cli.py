@@ -202,6 +202,7 @@ def _experiment_options(args: argparse.Namespace, scenario: str, frameworks: tup
         timeout=args.timeout,
         figures=not args.no_figures,
         animations=not (args.no_animations or args.no_figures),
+        profile=args.profile,
     )
 
 
@@ -249,6 +250,9 @@ def _add_batch_options(p: argparse.ArgumentParser, trials: int) -> None:
     p.add_argument("--timeout", type=float, default=None, metavar="S", help="shorter trials (s)")
     p.add_argument("--no-figures", action="store_true", help="only results.json and table.md")
     p.add_argument("--no-animations", action="store_true", help="no GIFs")
+    p.add_argument(
+        "--profile", type=Path, default=None, metavar="PROFILE", help="a user profile (wheelchair-assist learn)"
+    )
 
 
 def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -264,6 +268,187 @@ def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 # ---- end of the simulator block ------------------------------------------------------------------
+
+
+# ---- learning the user's habits (issue 9) ---------------------------------------------------------
+
+
+def _cmd_learn(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .learning import LearnConfig, learn_profile, map_grid, read_logs, save_profile
+    from .recording import RecordingError
+
+    cfg = load_config(args.config, LearnConfig) if args.config is not None else LearnConfig()
+    try:
+        logs = read_logs(args.logs)
+    except RecordingError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
+        return 2
+    grid = None
+    source = ""
+    if not args.no_prior:
+        segments = None
+        if args.map is not None:
+            from .sim import load_scenario
+
+            world = load_scenario(args.map, args.data_dir)
+            segments, source = world.walls.segments, f"walls of {world.name}"
+        try:
+            grid, found = map_grid(logs, cfg, segments)
+            source = source or found
+        except ConfigError as exc:
+            print(f"wheelchair-assist: warning: {exc}; learning the goals only", file=sys.stderr)
+    result = learn_profile(
+        logs,
+        grid=grid,
+        grid_source=source,
+        cfg=cfg,
+        user=args.user,
+        fit_assistance=args.fit_assistance,
+        sources=[str(p) for p in args.logs],
+    )
+    print("\n".join(result.report))
+    out = save_profile(result.profile, args.out)
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_habits(args: argparse.Namespace) -> int:
+    import os
+
+    from .experiments import habits
+    from .learning import load_profile
+    from .sim import load_scenario
+
+    workers = args.workers if args.workers is not None else max(1, min(2, os.cpu_count() or 1))
+    out = Path(args.out)
+    if args.what == "experiment":
+        opts = habits.HabitsOptions(
+            scenario=args.scenario,
+            train_trips=args.train_trips,
+            test_trips=args.test_trips,
+            seed=args.seed,
+            policy=args.policy,
+            planner=args.planner,
+            workers=workers,
+            out=out,
+            fit_users=tuple(u.strip() for u in args.users.split(",") if u.strip()),
+            fit_sessions=args.sessions,
+            fit_trips=args.fit_trips,
+            light=not args.full,
+        )
+        _, written = habits.run_habits(opts)
+        for p in written:
+            print(f"wrote {p}")
+        return 0
+    world = load_scenario(args.scenario)
+    if args.user is not None:
+        world = world.with_user(args.user)
+    if args.what == "simulate":
+        doc = habits.simulate(
+            world,
+            args.trips,
+            args.seed,
+            out,
+            policy=args.policy,
+            planner=args.planner,
+            start=args.start,
+            workers=workers,
+            light=not args.full,
+        )
+        print(f"wrote {len(doc['trips'])} recordings and {out / 'session.json'}")
+        return 0
+    if args.what == "evaluate":
+        import json
+
+        profile = load_profile(args.profile)
+        conditions = tuple(c.strip() for c in args.conditions.split(",") if c.strip())
+        result: dict[str, object] = {"scenario": world.name}
+        if args.truth is not None:
+            session = json.loads(Path(args.truth).read_text(encoding="utf-8"))
+            result["places"] = habits.place_recovery(world, profile, session)
+        result["evaluation"] = habits.evaluate(
+            world,
+            profile,
+            args.trips,
+            args.seed,
+            conditions=conditions,
+            policy=args.policy,
+            planner=args.planner,
+            start=args.start,
+            workers=workers,
+        )
+    else:
+        users = [u.strip() for u in args.users.split(",") if u.strip()]
+        result = {
+            "scenario": world.name,
+            "interval": habits.fit_users(
+                world,
+                users,
+                args.sessions,
+                args.trips,
+                args.seed,
+                policy=args.policy,
+                planner=args.planner,
+                workers=workers,
+            ),
+        }
+    for p in habits.write_doc(result, out):
+        print(f"wrote {p}")
+    return 0
+
+
+def _add_learning_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("learn", help="learn a user profile (frequent goals, goal prior, interval) from recordings")
+    p.add_argument("logs", nargs="+", type=Path, metavar="LOGS", help="recordings (or folders of recordings)")
+    p.add_argument("--out", type=Path, required=True, metavar="PROFILE", help="the profile file to write (YAML)")
+    p.add_argument("--map", default=None, metavar="SCENARIO", help="the walls to learn the prior on (a scenario)")
+    p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="data files the scenario names")
+    p.add_argument("--no-prior", action="store_true", help="learn the goals only (no max-ent IRL prior)")
+    p.add_argument("--fit-assistance", action="store_true", help="enable the fitted [d_Amin, d_Amax] in the profile")
+    p.add_argument("--user", default="", help="the user's name, stored in the profile")
+    p.add_argument("--config", type=Path, default=None, metavar="YAML", help="learning parameters (LearnConfig)")
+    p.set_defaults(handler=_cmd_learn)
+
+    p = sub.add_parser("habits", help="the habits experiment in simulation: simulate, evaluate, fit, experiment")
+    what = p.add_subparsers(dest="what", metavar="WHAT", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--seed", type=int, default=0, help="master seed")
+    common.add_argument("--out", type=Path, default=Path("results/habits"), metavar="DIR", help="output folder")
+    common.add_argument("--policy", default="proposed", help="sharing policy of the trips")
+    common.add_argument("--planner", default=None, help="planner name (default: riskrrt when available)")
+    common.add_argument("--workers", type=int, default=None, help="worker processes (default: min(2, CPUs))")
+    scen = argparse.ArgumentParser(add_help=False)
+    scen.add_argument("scenario", nargs="?", default="floor_rooms", help="a scenario with places and a roadmap")
+    scen.add_argument("--user", default=None, help="the simulated user's impairment (default: the scenario's)")
+    scen.add_argument("--start", default=None, metavar="PLACE", help="the place the session starts at")
+    q = what.add_parser("simulate", parents=[common, scen], help="record a session of trips (MCAP) and session.json")
+    q.add_argument("--trips", type=int, default=40)
+    q.add_argument("--full", action="store_true", help="record the laser too (about 10x larger)")
+    q = what.add_parser("evaluate", parents=[common, scen], help="the same test trips without and with a profile")
+    q.add_argument("--profile", type=Path, required=True, metavar="PROFILE")
+    q.add_argument("--trips", type=int, default=30)
+    q.add_argument("--truth", type=Path, default=None, metavar="JSON", help="the training session.json (places)")
+    q.add_argument("--conditions", default="none,goals,learned", help="none, goals, learned (comma list)")
+    q = what.add_parser("fit", parents=[common, scen], help="the interval fitted to simulated users")
+    q.add_argument("--users", default="none,oversteer,understeer", help="impairments, comma-separated")
+    q.add_argument("--sessions", type=int, default=6)
+    q.add_argument("--trips", type=int, default=4, help="trips per session")
+    q = what.add_parser("experiment", parents=[common], help="simulate, learn, evaluate and fit in one run")
+    q.add_argument("scenario", nargs="?", default="floor_rooms")
+    q.add_argument("--train-trips", type=int, default=40)
+    q.add_argument("--test-trips", type=int, default=30)
+    q.add_argument("--users", default="none,oversteer,understeer", help="users of the interval fit")
+    q.add_argument("--sessions", type=int, default=6, help="sessions per user of the interval fit (0: none)")
+    q.add_argument("--fit-trips", type=int, default=4, help="trips per fit session")
+    q.add_argument("--full", action="store_true", help="record the laser too")
+    p.set_defaults(handler=_cmd_habits)
+
+
+# ---- end of the learning block --------------------------------------------------------------------
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -294,6 +479,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_check_config)
     _add_sim_commands(sub)  # simulator and experiments (issue 4)
     _add_eval_parser(sub)  # perception on recorded data (issue 5)
+    _add_learning_commands(sub)  # learning the user's habits (issue 9)
     return parser
 
 

@@ -90,8 +90,13 @@ def agreement(
     and short-term goals ``(K, 2)`` (NaN: none); NaN when the chair never arrived."""
     dist = np.hypot(xy[:, 0] - destination[0], xy[:, 1] - destination[1])
     inside = np.flatnonzero(dist <= arrival_radius)
-    nan = {"agree_time_s": math.nan, "agree_distance_m": math.nan, "agree_share": math.nan,
-           "first_agree_s": math.nan, "arrived": 0.0}  # fmt: skip
+    nan = {
+        "agree_time_s": math.nan,
+        "agree_distance_m": math.nan,
+        "agree_share": math.nan,
+        "first_agree_s": math.nan,
+        "arrived": 0.0,
+    }
     if inside.size == 0 or inside[0] == 0:
         return nan
     k = int(inside[0])
@@ -157,15 +162,27 @@ def run_trip(job: TripJob) -> dict[str, Any]:
     m: dict[str, Any] = dict(trial_metrics(result, w.dt, w.sim.moving_threshold))
     tr = result.trace
     m.update(agreement(tr["t"], np.stack([tr["x"], tr["y"]], axis=1), np.asarray(goals), w.chair_goal[:2]))
-    m.update({"trip": job.trip.index, "origin": job.trip.origin, "destination": job.trip.destination,
-              "seed": job.trip.seed, "outcome": ep.outcome.value, "label": job.label,
-              "pause": job.trip.pauses})  # fmt: skip
-    m["_columns"] = {k: tr[k].astype(np.float32) for k in ("t", "x", "y", "theta", "v", "omega", "v_op", "omega_op",
-                                                            "v_r", "omega_r", "alpha_omega", "d_A")}  # fmt: skip
+    m.update(
+        {
+            "trip": job.trip.index,
+            "origin": job.trip.origin,
+            "destination": job.trip.destination,
+            "seed": job.trip.seed,
+            "outcome": ep.outcome.value,
+            "label": job.label,
+            "pause": job.trip.pauses,
+        }
+    )
+    m["_columns"] = {
+        k: tr[k].astype(np.float32)
+        for k in ("t", "x", "y", "theta", "v", "omega", "v_op", "omega_op", "v_r", "omega_r", "alpha_omega", "d_A")
+    }
     return m
 
 
-def run_jobs(jobs: Sequence[TripJob], workers: int, progress: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
+def run_jobs(
+    jobs: Sequence[TripJob], workers: int, progress: Callable[[int], None] | None = None
+) -> list[dict[str, Any]]:
     """Run trips in order (``workers`` processes); results in the jobs' order whatever ``workers``."""
     out: list[dict[str, Any]] = []
     if workers <= 1:
@@ -242,15 +259,17 @@ def learn_from(
     """``learn`` on every recording in ``logs_dir`` with ``world``'s walls as the map; writes the profile."""
     paths = sorted(p for p in logs_dir.iterdir() if (p / "metadata.yaml").is_file())
     logs = read_logs(paths)
-    grid, src = map_grid(logs, cfg, world.walls.segments)
-    res = learn_profile(logs, grid=grid, grid_source=f"walls of {world.name}", cfg=cfg, user=user,
-                        sources=[p.name for p in paths])  # fmt: skip
+    grid, _ = map_grid(logs, cfg, world.walls.segments)
+    res = learn_profile(
+        logs, grid=grid, grid_source=f"walls of {world.name}", cfg=cfg, user=user, sources=[p.name for p in paths]
+    )
     save_profile(res.profile, out)
     return res.profile, list(res.report)
 
 
-def place_recovery(world: World, profile: Profile, session: dict[str, Any], favourite_weight: float = 0.1,
-                   within: float = 0.5) -> dict[str, Any]:  # fmt: skip
+def place_recovery(
+    world: World, profile: Profile, session: dict[str, Any], favourite_weight: float = 0.1, within: float = 0.5
+) -> dict[str, Any]:
     """How the learned goals match the scenario's places: for each favourite (weight >= ``favourite_weight``)
     the distance to the nearest learned goal; learned goals farther than ``within`` from every place
     (false goals); learned goals within ``within`` of a one-off stop that is not near a place."""
@@ -264,14 +283,16 @@ def place_recovery(world: World, profile: Profile, session: dict[str, Any], favo
         return float(np.hypot(*(learned[:, :2] - xy[:2]).T).min()) if learned.shape[0] else math.inf
 
     per_place = {
-        name: {"distance_m": nearest(pose), "visits": visits.get(name, 0), "weight": p.weight,
-               "favourite": p.weight >= favourite_weight}  # fmt: skip
+        name: {
+            "distance_m": nearest(pose),
+            "visits": visits.get(name, 0),
+            "weight": p.weight,
+            "favourite": p.weight >= favourite_weight,
+        }
         for (name, pose), p in zip(places.items(), world.places, strict=True)
     }
     place_xy = np.array([v[:2] for v in places.values()])
-    false_goals = [
-        [float(g[0]), float(g[1])] for g in learned if float(np.hypot(*(place_xy - g[:2]).T).min()) > within
-    ]
+    false_goals = [[float(g[0]), float(g[1])] for g in learned if float(np.hypot(*(place_xy - g[:2]).T).min()) > within]
     pauses = [t["pause_position"] for t in session["trips"] if t.get("pause_position") is not None]
     lone = [p for p in pauses if float(np.hypot(*(place_xy - np.asarray(p)).T).min()) > 2 * within]
     caught = [p for p in lone if nearest(np.asarray(p)) <= within]
@@ -293,8 +314,11 @@ def paired(rows: dict[str, list[dict[str, Any]]], a: str, b: str, metric: str) -
     """Mean and 95% interval of ``metric(a) - metric(b)`` over the trips where both are finite."""
     ra = {r["trip"]: r.get(metric, math.nan) for r in rows[a]}
     rb = {r["trip"]: r.get(metric, math.nan) for r in rows[b]}
-    diffs = [float(ra[k]) - float(rb[k]) for k in sorted(set(ra) & set(rb))
-             if math.isfinite(float(ra[k])) and math.isfinite(float(rb[k]))]  # fmt: skip
+    diffs = [
+        float(ra[k]) - float(rb[k])
+        for k in sorted(set(ra) & set(rb))
+        if math.isfinite(float(ra[k])) and math.isfinite(float(rb[k]))
+    ]
     return mean_ci95(diffs)
 
 
@@ -331,13 +355,20 @@ def evaluate(
     rows = _strip(run_jobs(jobs, workers, Progress(len(jobs), err).advance))
     by = {c: [r for r in rows if r["label"] == c] for c in conditions}
     summary = {c: {m: mean_ci95([float(r[m]) for r in by[c]]) for m in TRIP_METRICS} for c in conditions}
-    diffs = {
-        f"{c}-none": {m: paired(by, c, "none", m) for m in TRIP_METRICS} for c in conditions if c != "none"
-    }
+    diffs = {f"{c}-none": {m: paired(by, c, "none", m) for m in TRIP_METRICS} for c in conditions if c != "none"}
     if "learned" in conditions and "goals" in conditions:
         diffs["learned-goals"] = {m: paired(by, "learned", "goals", m) for m in TRIP_METRICS}
-    return {"scenario": world.name, "seed": seed, "trips": trips, "policy": policy, "planner": name,
-            "user": world.user.impairment, "summary": summary, "paired": diffs, "per_trip": rows}  # fmt: skip
+    return {
+        "scenario": world.name,
+        "seed": seed,
+        "trips": trips,
+        "policy": policy,
+        "planner": name,
+        "user": world.user.impairment,
+        "summary": summary,
+        "paired": diffs,
+        "per_trip": rows,
+    }
 
 
 def fit_users(
@@ -367,8 +398,11 @@ def fit_users(
     err.write(f"{world.name}: interval fit, {len(users)} users x {sessions} sessions x {trips} trips\n")
     rows = run_jobs(jobs, workers, Progress(len(jobs), err).advance)
     base = (world.assistant.sharing.d_Amin, world.assistant.sharing.d_Amax)
-    out: dict[str, Any] = {"base": list(base), "bounds": {"d_Amin": list(cfg.d_Amin_bounds),
-                                                          "d_Amax": list(cfg.d_Amax_bounds)}, "users": {}}  # fmt: skip
+    out: dict[str, Any] = {
+        "base": list(base),
+        "bounds": {"d_Amin": list(cfg.d_Amin_bounds), "d_Amax": list(cfg.d_Amax_bounds)},
+        "users": {},
+    }
     for u in users:
         fits = []
         for s in range(sessions):
@@ -391,8 +425,9 @@ def fit_users(
             "override_share": mean_ci95([f.statistics.override_share for f in fits]),
             "rules": {r: sum(1 for f in fits if f.rule == r) for r in ("widen", "keep", "narrow")},
             "within_bounds": inside,
-            "sessions": [{"d_Amin": f.d_Amin, "d_Amax": f.d_Amax, "rule": f.rule, "report": list(f.report)}
-                         for f in fits],  # fmt: skip
+            "sessions": [
+                {"d_Amin": f.d_Amin, "d_Amax": f.d_Amax, "rule": f.rule, "report": list(f.report)} for f in fits
+            ],
         }
     return out
 
@@ -504,17 +539,46 @@ def run_habits(opts: HabitsOptions, stream: TextIO | None = None) -> tuple[dict[
     world = load_scenario(opts.scenario)
     out = Path(opts.out)
     logs = out / "logs"
-    session = simulate(world, opts.train_trips, opts.seed, logs, policy=opts.policy, planner=opts.planner,
-                       workers=opts.workers, light=opts.light, stream=err)  # fmt: skip
+    session = simulate(
+        world,
+        opts.train_trips,
+        opts.seed,
+        logs,
+        policy=opts.policy,
+        planner=opts.planner,
+        workers=opts.workers,
+        light=opts.light,
+        stream=err,
+    )
     profile, report = learn_from(logs, world, out / "profile.yaml", user="simulated")
     err.write("\n".join(report) + "\n")
-    doc: dict[str, Any] = {"scenario": world.name, "learn_report": report,
-                           "places": place_recovery(world, profile, session)}  # fmt: skip
-    doc["evaluation"] = evaluate(world, profile, opts.test_trips, opts.seed + 1, policy=opts.policy,
-                                 planner=opts.planner, workers=opts.workers, stream=err)  # fmt: skip
+    doc: dict[str, Any] = {
+        "scenario": world.name,
+        "learn_report": report,
+        "places": place_recovery(world, profile, session),
+    }
+    doc["evaluation"] = evaluate(
+        world,
+        profile,
+        opts.test_trips,
+        opts.seed + 1,
+        policy=opts.policy,
+        planner=opts.planner,
+        workers=opts.workers,
+        stream=err,
+    )
     if opts.fit_users and opts.fit_sessions > 0:
-        doc["interval"] = fit_users(world, opts.fit_users, opts.fit_sessions, opts.fit_trips, opts.seed + 2,
-                                    policy=opts.policy, planner=opts.planner, workers=opts.workers, stream=err)  # fmt: skip
+        doc["interval"] = fit_users(
+            world,
+            opts.fit_users,
+            opts.fit_sessions,
+            opts.fit_trips,
+            opts.seed + 2,
+            policy=opts.policy,
+            planner=opts.planner,
+            workers=opts.workers,
+            stream=err,
+        )
     written = [out / "profile.yaml", *write_doc(doc, out)]
     return doc, written
 

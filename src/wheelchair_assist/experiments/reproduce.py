@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+from ..intention import GoalModel
 from ..sim import World, default_planner, load_scenario
 from .batch import BatchResult, Progress, results_document, run_batch, table_markdown
 
@@ -32,19 +33,34 @@ class ExperimentOptions:
     timeout: float | None = None
     figures: bool = True
     animations: bool = True
+    profile: Path | None = None
 
 
-def prepare_world(opts: ExperimentOptions) -> World:
+def prepare_experiment(opts: ExperimentOptions) -> tuple[World, GoalModel | None, tuple[str, ...]]:
+    """The world to run (with the user profile applied when ``opts.profile`` names one), the profile's
+    goal model, and notes of what the profile changed."""
     world = load_scenario(opts.scenario, opts.data_dir)
     if opts.timeout is not None:
         world = world.with_trial_length(opts.timeout)
-    return world
+    if opts.profile is None:
+        return world, None, ()
+    from ..learning import apply_profile, load_profile
+
+    applied = apply_profile(world.assistant, world, load_profile(opts.profile))
+    assert applied.world is not None
+    return applied.world, applied.goal_model, applied.notes
+
+
+def prepare_world(opts: ExperimentOptions) -> World:
+    return prepare_experiment(opts)[0]
 
 
 def run_experiment(opts: ExperimentOptions, stream: TextIO | None = None) -> tuple[BatchResult, list[Path]]:
     """Run the batch and write its outputs into ``opts.out``; returns the batch and the files written."""
     err = stream if stream is not None else sys.stderr
-    world = prepare_world(opts)
+    world, model, notes = prepare_experiment(opts)
+    if opts.profile is not None:
+        err.write(f"profile {opts.profile}: {'; '.join(notes)}\n")
     user = opts.user if opts.user is not None else world.user.impairment
     planner = opts.planner if opts.planner is not None else (world.planner if world.planner else default_planner())
     err.write(
@@ -62,11 +78,14 @@ def run_experiment(opts: ExperimentOptions, stream: TextIO | None = None) -> tup
         workers=opts.workers,
         animate_trial=0 if opts.animations or opts.figures else None,
         progress=bar.advance,
+        goal_model=model,
     )
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
     doc = results_document(batch)
+    if opts.profile is not None:
+        doc["profile"] = {"path": str(opts.profile), "notes": list(notes)}
     p = out / "results.json"
     p.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     written.append(p)
@@ -116,6 +135,7 @@ def summary_lines(batch: BatchResult) -> Sequence[str]:
 __all__ = [
     "DEFAULT_FRAMEWORKS",
     "ExperimentOptions",
+    "prepare_experiment",
     "prepare_world",
     "run_experiment",
     "summary_lines",

@@ -7,9 +7,11 @@ Two kinds of evidence, both counted while the chair moves:
   above ``near_miss_release``). More than ``widen_rate`` per 100 m travelled means the assistance comes
   too late for this user: the interval is *widened* (both ends scaled up, so help starts farther out).
 - **overrides far from danger**: while the assistance acts (``alpha_omega > min_alpha``) although danger
-  is far (``d_A`` beyond ``far_fraction`` of the interval), the user's turn rate differs from the
-  assistance's by more than ``conflict_omega``. When this share of that time exceeds ``narrow_share``,
-  the user keeps overriding help they do not need: the interval is *narrowed* (both ends scaled down).
+  is far (``d_A`` beyond ``far_fraction`` of the interval), the user turns harder than the assistance
+  or the other way (``|omega_op| > |omega_r|`` or opposite signs) by more than ``conflict_omega``. A
+  user who turns *less* than the assistance is being helped, not overriding it. When this share of that
+  time exceeds ``narrow_share``, the user keeps overriding help they do not need: the interval is
+  *narrowed* (both ends scaled down).
 
 Safety first: widening wins when both hold. The scale moves by ``gain`` times the relative excess
 over the threshold, at most ``max_step``; both ends are then clipped to their bounds with at least
@@ -123,7 +125,9 @@ def interval_statistics(logs: Sequence[DriveLog], cfg: IntervalFitConfig | None 
         far_at = log.d_Amin + cfg.far_fraction * (log.d_Amax - log.d_Amin)
         with np.errstate(invalid="ignore"):
             helped = moving & (log["alpha_omega"] > cfg.min_alpha) & (log["d_A"] > far_at)
-            fight = helped & (np.abs(log["omega_op"] - log["omega_r"]) > cfg.conflict_omega)
+            op, r = log["omega_op"], log["omega_r"]
+            harder = (np.abs(op) > np.abs(r)) | (op * r < 0.0)
+            fight = helped & harder & (np.abs(op - r) > cfg.conflict_omega)
         assisted += float(dt[helped].sum())
         conflict += float(dt[fight].sum())
     return IntervalStatistics(distance, moving_s, near, assisted, conflict)
@@ -164,9 +168,10 @@ def decide(stats: IntervalStatistics, base: tuple[float, float], cfg: IntervalFi
     share = stats.override_share
     if stats.assisted_far_s >= cfg.min_assisted_s:
         lines.append(
-            f"overrides far from danger (|omega_op - omega_r| > {cfg.conflict_omega:g} rad/s while assisted with "
-            f"d_A beyond {cfg.far_fraction:.0%} of the interval): {stats.conflict_s:.1f} of {stats.assisted_far_s:.1f} s, "
-            f"share {share:.2f} (narrow above {cfg.narrow_share:g})"
+            f"overrides far from danger (turning harder than or against the assistance by > "
+            f"{cfg.conflict_omega:g} rad/s while assisted with "
+            f"d_A beyond {cfg.far_fraction:.0%} of the interval): {stats.conflict_s:.1f} of "
+            f"{stats.assisted_far_s:.1f} s, share {share:.2f} (narrow above {cfg.narrow_share:g})"
         )
     else:
         lines.append(
@@ -182,7 +187,9 @@ def decide(stats: IntervalStatistics, base: tuple[float, float], cfg: IntervalFi
     elif math.isfinite(share) and share > cfg.narrow_share:
         rule = "narrow"
         scale = 1.0 - min(cfg.max_step, cfg.gain * (share - cfg.narrow_share) / cfg.narrow_share)
-        lines.append(f"-> narrow: the user overrides help far from danger; scale x{scale:.2f} (at least x{1 - cfg.max_step:.2f})")
+        lines.append(
+            f"-> narrow: the user overrides help far from danger; scale x{scale:.2f} (at least x{1 - cfg.max_step:.2f})"
+        )
     else:
         lines.append("-> keep: neither threshold is passed")
     lo, hi = scaled_interval(base, scale, cfg)

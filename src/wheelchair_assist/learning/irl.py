@@ -273,7 +273,11 @@ def fit_maxent(
     k = mdp.features.shape[0]
     floor = np.zeros(k)
     floor[0] = mdp.min_theta0
-    theta = np.asarray(theta0, dtype=float).copy() if theta0 is not None else np.concatenate([[2.0 * floor[0]], np.ones(k - 1)])
+    theta = (
+        np.asarray(theta0, dtype=float).copy()
+        if theta0 is not None
+        else np.concatenate([[2.0 * floor[0]], np.ones(k - 1)])
+    )
     w = np.log(np.maximum(theta - floor, 1e-6))
     m1, m2 = np.zeros(k), np.zeros(k)
     total = sum(t.demos for t in tasks)

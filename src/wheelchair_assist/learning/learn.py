@@ -123,7 +123,9 @@ def learn_profile(
     for p in learning.places:
         origins = tuple(OriginEntry((o.position[0], o.position[1]), o.count, o.place) for o in p.origins)
         goals.append(GoalEntry(p.name, p.pose, p.visits, p.spread, origins))
-        where = ", ".join(f"{o.count} from {o.place or f'({o.position[0]:.1f}, {o.position[1]:.1f})'}" for o in p.origins)
+        where = ", ".join(
+            f"{o.count} from {o.place or f'({o.position[0]:.1f}, {o.position[1]:.1f})'}" for o in p.origins
+        )
         lines.append(
             f"  {p.name}: ({p.pose[0]:.2f}, {p.pose[1]:.2f}) m, heading {p.pose[2]:.2f} rad, {p.visits} visits, "
             f"spread {p.spread:.2f} m; {where}"
@@ -135,9 +137,17 @@ def learn_profile(
         tasks, used = irl_tasks(learning, grid, cfg)
         if sum(used) > 0:
             fit = fit_maxent(build_mdp(grid), tasks, iterations=cfg.iterations, learning_rate=cfg.learning_rate)
-            entry = GridEntry(grid.origin, grid.resolution, grid.shape, grid.clearance, grid.encode_walls(), grid_source)
-            prior = PriorEntry(FEATURES, tuple(float(v) for v in fit.theta), entry, cfg.goal_radius, cfg.lookahead,
-                               tuple(float(v) for v in fit.log_likelihood))  # fmt: skip
+            entry = GridEntry(
+                grid.origin, grid.resolution, grid.shape, grid.clearance, grid.encode_walls(), grid_source
+            )
+            prior = PriorEntry(
+                FEATURES,
+                tuple(float(v) for v in fit.theta),
+                entry,
+                cfg.goal_radius,
+                cfg.lookahead,
+                tuple(float(v) for v in fit.log_likelihood),
+            )
             theta = ", ".join(f"{n} {v:.2f}" for n, v in zip(FEATURES, fit.theta, strict=True))
             ll = fit.log_likelihood
             lines.append(
@@ -153,7 +163,9 @@ def learn_profile(
     assistance = AssistanceEntry(
         fit_assistance, True, interval.d_Amin, interval.d_Amax, interval.base, interval.rule, interval.report
     )
-    lines.append("assistance interval " + ("(enabled)" if fit_assistance else "(reported, off: --fit-assistance enables it)"))
+    lines.append(
+        "assistance interval " + ("(enabled)" if fit_assistance else "(reported, off: --fit-assistance enables it)")
+    )
     lines += [f"  {line}" for line in interval.report]
     profile = Profile(
         user=user,

@@ -99,11 +99,23 @@ def find_stops(log: DriveLog, cfg: PlaceLearningConfig, index: int = 0) -> list[
     for a, b in _runs(still):
         if t[b - 1] - t[a] + _step(t) >= cfg.min_dwell_s:
             k = (a + b - 1) // 2
-            out.append(Stop(index, float(t[a]), float(t[b - 1]), float(log["x"][k]), float(log["y"][k]),
-                            float(log["theta"][k])))  # fmt: skip
+            out.append(
+                Stop(
+                    index, float(t[a]), float(t[b - 1]), float(log["x"][k]), float(log["y"][k]), float(log["theta"][k])
+                )
+            )
     if cfg.end_is_stop and (not out or out[-1].t_end < t[-1] - 1e-9):
-        out.append(Stop(index, float(t[-1]), float(t[-1]), float(log["x"][-1]), float(log["y"][-1]),
-                        float(log["theta"][-1]), "end"))  # fmt: skip
+        out.append(
+            Stop(
+                index,
+                float(t[-1]),
+                float(t[-1]),
+                float(log["x"][-1]),
+                float(log["y"][-1]),
+                float(log["theta"][-1]),
+                "end",
+            )
+        )
     return out
 
 
@@ -155,8 +167,14 @@ def join_trips(stops: Sequence[Stop], legs: Sequence[Leg], labels: IntArray) -> 
         )
         if joins:
             assert cur is not None
-            cur = Leg(cur.log, cur.origin, cur.origin_stop, leg.stop, np.concatenate([cur.xy, leg.xy]),
-                      cur.duration + leg.duration)  # fmt: skip
+            cur = Leg(
+                cur.log,
+                cur.origin,
+                cur.origin_stop,
+                leg.stop,
+                np.concatenate([cur.xy, leg.xy]),
+                cur.duration + leg.duration,
+            )
         else:
             if cur is not None:
                 out.append(cur)

@@ -45,33 +45,40 @@ def goal_cells(grid: Grid, xy: FloatArray, radius: float) -> BoolArray:
     centres = grid.centres()
     mask = (np.hypot(centres[:, 0] - xy[0], centres[:, 1] - xy[1]) <= radius) & grid.free
     mask[grid.free_cells(np.asarray(xy, dtype=float)[:2])[0]] = True
-    return mask
+    return np.asarray(mask, dtype=bool)
 
 
 def carrot_table(
-    grid: Grid, nxt: IntArray, goal: BoolArray, goal_pose: FloatArray, lookahead: float
+    grid: Grid, nxt: IntArray, goal: BoolArray, goal_pose: FloatArray, lookahead: float, min_reach: float = 1.0
 ) -> FloatArray:
     """``(N, 3)`` waypoints: from each cell, follow ``nxt`` (the most likely next cell) and keep the
     farthest cell within ``lookahead`` m such that it and every cell before it are in straight sight
-    through free cells; the goal pose once the path reaches ``goal``. The heading is the path's."""
+    (no wall cell on the way); at least the first cell ``min_reach`` m away (a waypoint the planner
+    would count as reached at once is no use); the goal pose once the path reaches ``goal``. The heading
+    is the path's."""
     n = grid.size
     centres = grid.centres()
-    blocked = grid.blocked.reshape(-1)
+    walls = grid.walls.reshape(-1)
     steps = math.ceil(1.6 * lookahead / grid.resolution) + 1
     samples = max(2, math.ceil(lookahead / (0.4 * grid.resolution)))
     frac = np.linspace(0.0, 1.0, samples)
     here = np.arange(n)
     cur = here.copy()
     best = here.copy()
+    far = np.full(n, -1, dtype=np.int64)
     ok = np.ones(n, dtype=bool)
     for _ in range(steps):
         cur = nxt[cur]
         d = centres[cur] - centres[here]
+        dist = np.hypot(d[:, 0], d[:, 1])
         pts = centres[here][:, None, :] + frac[None, :, None] * d[:, None, :]
         cells = grid.cells(pts.reshape(-1, 2)).reshape(n, samples)
-        sight = ((cells >= 0) & ~blocked[np.maximum(cells, 0)]).all(axis=1)
-        ok &= sight & (np.hypot(d[:, 0], d[:, 1]) <= lookahead)
+        sight = ((cells >= 0) & ~walls[np.maximum(cells, 0)]).all(axis=1)
+        ok &= sight & (dist <= lookahead)
         best = np.where(ok, cur, best)
+        far = np.where((far < 0) & ((dist >= min_reach) | goal[cur]), cur, far)
+    near = np.hypot(*(centres[best] - centres[here]).T) < min_reach
+    best = np.where(near & (far >= 0) & ~goal[best], far, best)
     out = np.empty((n, 3))
     out[:, :2] = centres[best]
     ahead = centres[nxt[best]] - centres[best]
@@ -115,7 +122,7 @@ class LearnedGoalModel:
 
     def match(self, goals: FloatArray) -> IntArray:
         """Index of the model's goal for each query goal ``(M, 2+)``; -1 when none is within ``match_radius``."""
-        q = np.asarray(goals, dtype=float).reshape(-1, np.asarray(goals).shape[-1] if np.ndim(goals) else 3)
+        q = np.atleast_2d(np.asarray(goals, dtype=float))
         if q.shape[0] == 0 or self.goals.shape[0] == 0:
             return np.full(q.shape[0], -1, dtype=np.int64)
         d = np.hypot(q[:, None, 0] - self.goals[None, :, 0], q[:, None, 1] - self.goals[None, :, 1])

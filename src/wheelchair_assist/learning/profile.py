@@ -113,7 +113,9 @@ class PriorEntry:
 
     def __post_init__(self) -> None:
         if tuple(self.features) != FEATURES:
-            raise ConfigError(f"features must be {list(FEATURES)} (this version's), got {list(self.features)}", "features")
+            raise ConfigError(
+                f"features must be {list(FEATURES)} (this version's), got {list(self.features)}", "features"
+            )
         if self.theta:
             if len(self.theta) != len(self.features) or not all(math.isfinite(v) and v >= 0 for v in self.theta):
                 raise ConfigError(
@@ -316,7 +318,9 @@ def apply_profile(
         given = np.asarray(world_or_goals, dtype=float).reshape(-1, 3)
     learned = profile.goal_poses()
     keep = [
-        i for i in range(learned.shape[0]) if given.shape[0] == 0 or np.hypot(*(given[:, :2] - learned[i, :2]).T).min() > 0.5
+        i
+        for i in range(learned.shape[0])
+        if given.shape[0] == 0 or np.hypot(*(given[:, :2] - learned[i, :2]).T).min() > 0.5
     ]
     presets = np.concatenate([given, learned[keep]], axis=0)
     notes.append(f"{len(keep)} learned goals added to {given.shape[0]} pre-set goals")

@@ -249,7 +249,9 @@ class RoadmapSpec:
         for i, (a, b) in enumerate(self.edges):
             for end in (a, b):
                 if end not in seen:
-                    raise ConfigError(f"node {end!r} is not in nodes (names: {', '.join(names) or 'none'})", f"edges[{i}]")
+                    raise ConfigError(
+                        f"node {end!r} is not in nodes (names: {', '.join(names) or 'none'})", f"edges[{i}]"
+                    )
             if a == b:
                 raise ConfigError(f"an edge joins {a!r} to itself", f"edges[{i}]")
 
@@ -272,7 +274,9 @@ class TripsSpec:
             raise ConfigError(f"pause_s must be [low, high] s with 0 < low <= high, got {[lo, hi]}", "pause_s")
         lo, hi = self.pause_span
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi <= 1.0):
-            raise ConfigError(f"pause_span must be [low, high] with 0 <= low <= high <= 1, got {[lo, hi]}", "pause_span")
+            raise ConfigError(
+                f"pause_span must be [low, high] with 0 <= low <= high <= 1, got {[lo, hi]}", "pause_span"
+            )
 
 
 @dataclass(frozen=True)
