@@ -33,7 +33,7 @@ def drive(
 
     def still(x: float, y: float, th: float, seconds: float) -> None:
         nonlocal t
-        for _ in range(int(round(seconds / dt))):
+        for _ in range(round(seconds / dt)):
             rows.append([t, x, y, th, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0])
             t += dt
 
@@ -41,7 +41,7 @@ def drive(
         a, b = pts[k], pts[k + 1]
         length = float(np.hypot(*(b - a)))
         th = math.atan2(b[1] - a[1], b[0] - a[0])
-        n = max(1, int(math.ceil(length / (speed * dt))))
+        n = max(1, math.ceil(length / (speed * dt)))
         for i in range(n):
             p = a + (b - a) * (i / n)
             rows.append([t, p[0], p[1], th, speed, 0.0, speed, 0.0, speed, 0.0, 0.2, 2.0])

@@ -42,47 +42,53 @@ def test_near_misses_are_counted_once_per_dip() -> None:
     assert stats.distance == pytest.approx(0.5 * 0.05 * (d.size - 1))
 
 
-def test_overrides_far_from_danger_are_the_conflicting_share_of_assisted_time() -> None:
+def test_the_steering_gain_counts_same_way_assisted_turns_outside_full_assistance() -> None:
     n = 400
-    d = np.full(n, 2.5)  # far: beyond 0.5 + 0.4 * 2.5 = 1.5 m
-    op = np.where(np.arange(n) < 100, 0.8, 0.0)  # a quarter of the time the user turns, the assistance not
-    stats = interval_statistics([_log(d, op, np.zeros(n))])
-    assert stats.override_share == pytest.approx(0.25, abs=0.01)
-    # Near danger the same disagreement is not an override of unneeded help.
-    near = interval_statistics([_log(np.full(n, 1.0), op, np.zeros(n))])
-    assert near.assisted_far_s == 0.0 and math.isnan(near.override_share)
+    d = np.full(n, 2.5)
+    op = np.where(np.arange(n) < 200, 0.9, -0.4)  # half the time 1.8x the assistance, half the other way
+    r = np.full(n, 0.5)
+    stats = interval_statistics([_log(d, op, r)])
+    assert stats.steering_gain == pytest.approx(1.8)  # opposite turns are not counted
+    assert stats.turning_s == pytest.approx(200 * 0.05, abs=0.06)
+    # Within the full-assistance zone (d_A < d_Amin) nothing counts.
+    near = interval_statistics([_log(np.full(n, 0.3), op, r)])
+    assert near.turning_s == 0.0 and math.isnan(near.steering_gain)
 
 
 def test_an_under_steering_user_widens_and_an_over_steering_user_narrows() -> None:
     n = 4000  # 100 m at 0.5 m/s
     dips = np.full(n, 1.0)
-    dips[::400] = 0.05  # 10 near-misses in 100 m
-    wide = fit_interval([_log(dips, np.zeros(n), np.zeros(n))], base=BASE)
-    assert wide.rule == "widen" and wide.d_Amax > BASE[1] and wide.d_Amin > BASE[0]
-    fight = np.where(np.arange(n) % 2 == 0, 0.9, -0.9)
-    narrow = fit_interval([_log(np.full(n, 2.5), fight, np.zeros(n))], base=BASE)
-    assert narrow.rule == "narrow" and narrow.d_Amax < BASE[1] and narrow.d_Amin < BASE[0]
-    calm = fit_interval([_log(np.full(n, 2.5), np.zeros(n), np.zeros(n))], base=BASE)
+    dips[::300] = 0.05  # 14 near-misses in 100 m
+    under = fit_interval([_log(dips, np.full(n, 0.2), np.full(n, 0.5))], base=BASE)  # turns 0.4x as hard
+    assert under.rule == "widen" and under.d_Amax > BASE[1] and under.d_Amin > BASE[0]
+    assert under.statistics.near_misses == 14
+    assert under.scale == pytest.approx(math.sqrt(under.statistics.near_miss_rate / 10.0))
+    over = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.9), np.full(n, 0.5))], base=BASE)  # 1.8x
+    assert over.rule == "narrow" and over.d_Amax < BASE[1] and over.d_Amin < BASE[0]
+    assert over.scale == pytest.approx(0.85 / 1.8 if 0.85 / 1.8 > 0.7 else 0.7)
+    calm = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.4), np.full(n, 0.5))], base=BASE)
     assert calm.rule == "keep" and (calm.d_Amin, calm.d_Amax) == BASE
-    # Near-misses win over overrides: safety first.
-    both = np.full(n, 2.5)
-    both[::400] = 0.05
-    assert fit_interval([_log(both, fight, np.zeros(n))], base=BASE).rule == "widen"
-    assert any("near-misses" in line for line in wide.report)
+    # Both at once: the factors multiply; past the guard (2 x widen_rate) there is no narrowing.
+    many = np.full(n, 2.5)
+    many[::100] = 0.05  # 40 per 100 m
+    both = fit_interval([_log(many, np.full(n, 0.9), np.full(n, 0.5))], base=BASE)
+    assert both.rule == "keep" and any("safety first" in line for line in both.report)
+    assert any("near-misses" in line for line in under.report)
 
 
 @given(
     st.floats(0.0, 1e4),
     st.integers(0, 10_000),
     st.floats(0.0, 1e4),
-    st.floats(0.0, 1.0),
+    st.floats(-5.0, 5.0),
+    st.integers(0, 100_000),
     st.floats(0.3, 1.0),
     st.floats(1.5, 5.0),
 )
 def test_the_fit_never_leaves_its_bounds(
-    distance: float, near: int, assisted: float, share: float, lo: float, hi: float
+    distance: float, near: int, turning: float, log_gain: float, steps: int, lo: float, hi: float
 ) -> None:
-    stats = IntervalStatistics(distance, distance, near, assisted, assisted * share)
+    stats = IntervalStatistics(distance, distance, near, turning, log_gain * steps, steps)
     fit = decide(stats, (lo, hi), CFG)
     assert CFG.d_Amin_bounds[0] <= fit.d_Amin <= CFG.d_Amin_bounds[1]
     assert CFG.d_Amax_bounds[0] <= fit.d_Amax <= CFG.d_Amax_bounds[1]

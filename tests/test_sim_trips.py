@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import Counter
 from pathlib import Path
@@ -43,7 +44,7 @@ def test_a_session_follows_the_habits_and_chains_its_trips() -> None:
     trips = plan_session(w, 400, 3, start="desk")
     assert trips == plan_session(w, 400, 3, start="desk")
     assert trips[0].origin == "desk"
-    for a, b in zip(trips, trips[1:], strict=False):
+    for a, b in itertools.pairwise(trips):
         assert b.origin == a.destination and a.origin != a.destination
     counts = Counter(t.destination for t in trips)
     favourites = counts["kitchen_table"] + counts["desk"] + counts["sofa"]
@@ -88,8 +89,7 @@ def _scenario(tmp_path: Path, edit: dict) -> Path:
         "roadmap": {"nodes": [{"name": "a", "at": [0, 0]}, {"name": "b", "at": [3, 0]}], "edges": [["a", "b"]]},
         "places": [{"name": "p", "pose": [0, 1, 0], "node": "a"}, {"name": "q", "pose": [3, 1, 0], "node": "b"}],
     }
-    for k, v in edit.items():
-        base[k] = v
+    base.update(edit)
     p = tmp_path / "s.yaml"
     p.write_text(yaml.safe_dump(base), encoding="utf-8")
     return p

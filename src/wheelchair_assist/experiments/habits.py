@@ -422,7 +422,7 @@ def fit_users(
             "d_Amax": mean_ci95([f.d_Amax for f in fits]),
             "scale": mean_ci95([f.scale for f in fits]),
             "near_miss_per_100m": mean_ci95([f.statistics.near_miss_rate for f in fits]),
-            "override_share": mean_ci95([f.statistics.override_share for f in fits]),
+            "steering_gain": mean_ci95([f.statistics.steering_gain for f in fits]),
             "rules": {r: sum(1 for f in fits if f.rule == r) for r in ("widen", "keep", "narrow")},
             "within_bounds": inside,
             "sessions": [
@@ -489,7 +489,7 @@ def report_markdown(doc: dict[str, Any]) -> str:
             f"## Interval fitted to the user (from [{iv['base'][0]:g}, {iv['base'][1]:g}] m; bounds d_Amin "
             f"{iv['bounds']['d_Amin']}, d_Amax {iv['bounds']['d_Amax']})",
             "",
-            "| user | d_Amin [m] | d_Amax [m] | near-misses per 100 m | override share | widen / keep / narrow |"
+            "| user | d_Amin [m] | d_Amax [m] | near-misses per 100 m | steering gain | widen / keep / narrow |"
             " within bounds |",
             "|---|---|---|---|---|---|---|",
         ]
@@ -497,7 +497,7 @@ def report_markdown(doc: dict[str, Any]) -> str:
             rules = r["rules"]
             lines.append(
                 f"| {u} | {_fmt(r['d_Amin'])} | {_fmt(r['d_Amax'])} | {_fmt(r['near_miss_per_100m'])} | "
-                f"{_fmt(r['override_share'])} | {rules['widen']} / {rules['keep']} / {rules['narrow']} | "
+                f"{_fmt(r['steering_gain'])} | {rules['widen']} / {rules['keep']} / {rules['narrow']} | "
                 f"{'yes' if r['within_bounds'] else 'no'} |"
             )
         lines.append("")

@@ -1,22 +1,26 @@
 """Assistance fitted to the user: the danger interval ``[d_Amin, d_Amax]`` of DESIGN 8 adapted from
-logged ``v_op``/``omega_op`` (the user), ``omega_r`` (the assistance), ``alpha_omega`` and ``d_A``.
+logged ``v``, ``omega_op`` (the user), ``omega_r`` (the assistance), ``alpha_omega`` and ``d_A``.
 
-Two kinds of evidence, both counted while the chair moves:
+Two kinds of evidence, both counted while the chair moves, each giving a factor on both ends of the
+interval:
 
-- **near-misses**: the distance to danger ``d_A`` falls below ``near_miss`` m (one per dip, released
-  above ``near_miss_release``). More than ``widen_rate`` per 100 m travelled means the assistance comes
-  too late for this user: the interval is *widened* (both ends scaled up, so help starts farther out).
-- **overrides far from danger**: while the assistance acts (``alpha_omega > min_alpha``) although danger
-  is far (``d_A`` beyond ``far_fraction`` of the interval), the user turns harder than the assistance
-  or the other way (``|omega_op| > |omega_r|`` or opposite signs) by more than ``conflict_omega``. A
-  user who turns *less* than the assistance is being helped, not overriding it. When this share of that
-  time exceeds ``narrow_share``, the user keeps overriding help they do not need: the interval is
-  *narrowed* (both ends scaled down).
+- **near-misses** widen it: the distance to danger ``d_A`` falls below ``near_miss`` m (one per dip,
+  released above ``near_miss_release``). At ``rate`` near-misses per 100 m above ``widen_rate``, the
+  factor is ``(rate / widen_rate) ** near_weight`` (help starts farther out); at or below it, 1.
+- **overriding the assistance** narrows it: while the assistance acts (``alpha_omega > min_alpha``)
+  outside the full-assistance zone (``d_A`` beyond ``d_Amin + far_fraction (d_Amax - d_Amin)``) and
+  user and assistance turn the same way (both faster than ``min_turn`` rad/s), the user's *steering
+  gain* ``g`` is the geometric mean of ``|omega_op| / |omega_r|``. A user who keeps turning harder
+  than the assistance asks, beyond ``reference_gain`` (the gain of a user who needs no correction),
+  overrides help they do not need: the factor is ``reference_gain / g``; otherwise 1. (A user who
+  turns less than the assistance is being helped.) Opposite turns are not counted: away from danger
+  the assistance's short-term plans change often and disagree in sign with any user about as often.
 
-Safety first: widening wins when both hold. The scale moves by ``gain`` times the relative excess
-over the threshold, at most ``max_step``; both ends are then clipped to their bounds with at least
-``min_gap`` m between them. The fit is a report (:attr:`IntervalFit.report`) of why; it is applied
-only when asked (off by default).
+The scale is the product of the two factors, each and the product within ``1 +/- max_step``; a change
+smaller than ``deadband`` is no change, and with more than ``guard`` times ``widen_rate`` near-misses
+the interval is never narrowed (safety first). Both ends are then clipped to their bounds with at
+least ``min_gap`` m between them. The fit is a report (:attr:`IntervalFit.report`) of why; it is
+applied only when asked (off by default).
 """
 
 from __future__ import annotations
@@ -38,23 +42,26 @@ class IntervalFitConfig:
 
     near_miss: float = 0.15
     near_miss_release: float = 0.35
-    widen_rate: float = 1.0
-    far_fraction: float = 0.4
-    conflict_omega: float = 0.4
+    widen_rate: float = 10.0
+    far_fraction: float = 0.0
     min_alpha: float = 0.05
-    narrow_share: float = 0.25
-    min_assisted_s: float = 5.0
+    min_turn: float = 0.05
+    reference_gain: float = 0.85
+    min_turning_s: float = 10.0
     moving_speed: float = 0.05
-    gain: float = 0.5
+    near_weight: float = 0.5
     max_step: float = 0.3
+    deadband: float = 0.03
+    guard: float = 2.0
     d_Amin_bounds: tuple[float, float] = (0.3, 1.0)
     d_Amax_bounds: tuple[float, float] = (1.5, 5.0)
     min_gap: float = 1.0
 
     def __post_init__(self) -> None:
-        check.positive(self, "near_miss", "near_miss_release", "widen_rate", "conflict_omega", "narrow_share")
-        check.positive(self, "gain", "max_step", "min_gap", "moving_speed")
-        check.non_negative(self, "min_assisted_s")
+        check.positive(self, "near_miss", "near_miss_release", "widen_rate", "min_turn", "reference_gain")
+        check.positive(self, "max_step", "min_gap", "moving_speed", "guard", "near_weight")
+        check.non_negative(self, "deadband")
+        check.non_negative(self, "min_turning_s")
         check.fraction(self, "far_fraction")
         check.fraction(self, "min_alpha")
         if self.near_miss_release <= self.near_miss:
@@ -71,14 +78,16 @@ class IntervalFitConfig:
 
 @dataclass(frozen=True)
 class IntervalStatistics:
-    """The evidence in the logs: distance travelled (m), time moving (s), near-misses, and the assisted
-    far-from-danger time (s) with the part of it in conflict (s)."""
+    """The evidence in the logs: distance travelled (m), time moving (s), near-misses, and the time (s)
+    of same-way assisted turns beyond the full-assistance zone with the sum of ``log(|omega_op| /
+    |omega_r|)`` over those steps (``turning_steps`` of them)."""
 
     distance: float
     moving_s: float
     near_misses: int
-    assisted_far_s: float
-    conflict_s: float
+    turning_s: float
+    log_gain_sum: float
+    turning_steps: int
 
     @property
     def near_miss_rate(self) -> float:
@@ -86,9 +95,9 @@ class IntervalStatistics:
         return 100.0 * self.near_misses / self.distance if self.distance > 0 else 0.0
 
     @property
-    def override_share(self) -> float:
-        """Share of the assisted far-from-danger time in conflict (NaN without such time)."""
-        return self.conflict_s / self.assisted_far_s if self.assisted_far_s > 0 else math.nan
+    def steering_gain(self) -> float:
+        """Geometric mean of ``|omega_op| / |omega_r|`` over the counted turns (NaN without any)."""
+        return math.exp(self.log_gain_sum / self.turning_steps) if self.turning_steps else math.nan
 
 
 def _dips(d: np.ndarray, low: float, release: float) -> int:
@@ -108,29 +117,28 @@ def _dips(d: np.ndarray, low: float, release: float) -> int:
 def interval_statistics(logs: Sequence[DriveLog], cfg: IntervalFitConfig | None = None) -> IntervalStatistics:
     """Count the evidence of :func:`fit_interval` in ``logs`` (each with the interval it was recorded with)."""
     cfg = cfg if cfg is not None else IntervalFitConfig()
-    distance = moving_s = assisted = conflict = 0.0
-    near = 0
+    distance = moving_s = turning = log_sum = 0.0
+    near = steps = 0
     for log in logs:
         if len(log) < 2:
             continue
         t = log["t"]
-        dt = np.diff(t, append=t[-1])
         step = float(np.median(np.diff(t)))
-        dt = np.clip(dt, 0.0, 5.0 * step)
+        dt = np.clip(np.diff(t, append=t[-1]), 0.0, 5.0 * step)
         distance += log.distance
         moving = (np.abs(log["v"]) > cfg.moving_speed) & ~log.at_rest
         moving_s += float(dt[moving].sum())
-        d = np.where(moving, log["d_A"], np.nan)
-        near += _dips(d, cfg.near_miss, cfg.near_miss_release)
+        near += _dips(np.where(moving, log["d_A"], np.nan), cfg.near_miss, cfg.near_miss_release)
         far_at = log.d_Amin + cfg.far_fraction * (log.d_Amax - log.d_Amin)
+        op, r = log["omega_op"], log["omega_r"]
         with np.errstate(invalid="ignore"):
-            helped = moving & (log["alpha_omega"] > cfg.min_alpha) & (log["d_A"] > far_at)
-            op, r = log["omega_op"], log["omega_r"]
-            harder = (np.abs(op) > np.abs(r)) | (op * r < 0.0)
-            fight = helped & harder & (np.abs(op - r) > cfg.conflict_omega)
-        assisted += float(dt[helped].sum())
-        conflict += float(dt[fight].sum())
-    return IntervalStatistics(distance, moving_s, near, assisted, conflict)
+            same = (op * r > 0.0) & (np.abs(op) > cfg.min_turn) & (np.abs(r) > cfg.min_turn)
+            sel = moving & (log["alpha_omega"] > cfg.min_alpha) & (log["d_A"] > far_at) & same
+        turning += float(dt[sel].sum())
+        steps += int(sel.sum())
+        if sel.any():
+            log_sum += float(np.log(np.abs(op[sel]) / np.abs(r[sel])).sum())
+    return IntervalStatistics(distance, moving_s, near, turning, log_sum, steps)
 
 
 @dataclass(frozen=True)
@@ -159,39 +167,40 @@ def scaled_interval(base: tuple[float, float], scale: float, cfg: IntervalFitCon
 
 def decide(stats: IntervalStatistics, base: tuple[float, float], cfg: IntervalFitConfig) -> IntervalFit:
     """The fit for given evidence (see the module); pure, so that its bounds can be checked anywhere."""
+    lo_f, hi_f = 1.0 - cfg.max_step, 1.0 + cfg.max_step
+    rate = stats.near_miss_rate
+    f_near = min(hi_f, max(1.0, rate / cfg.widen_rate) ** cfg.near_weight)
     lines = [
         f"{stats.distance:.0f} m driven, {stats.moving_s:.0f} s moving; interval in the logs "
         f"[{base[0]:.2f}, {base[1]:.2f}] m",
-        f"near-misses (d_A < {cfg.near_miss:g} m): {stats.near_misses}, {stats.near_miss_rate:.2f} per 100 m "
-        f"(widen above {cfg.widen_rate:g})",
+        f"near-misses (d_A < {cfg.near_miss:g} m): {stats.near_misses}, {rate:.2f} per 100 m "
+        f"(widening above {cfg.widen_rate:g}): x{f_near:.2f}",
     ]
-    share = stats.override_share
-    if stats.assisted_far_s >= cfg.min_assisted_s:
+    gain = stats.steering_gain
+    f_gain = 1.0
+    if stats.turning_s >= cfg.min_turning_s and math.isfinite(gain):
+        f_gain = min(1.0, max(lo_f, cfg.reference_gain / gain)) if gain > 0 else 1.0
         lines.append(
-            f"overrides far from danger (turning harder than or against the assistance by > "
-            f"{cfg.conflict_omega:g} rad/s while assisted with "
-            f"d_A beyond {cfg.far_fraction:.0%} of the interval): {stats.conflict_s:.1f} of "
-            f"{stats.assisted_far_s:.1f} s, share {share:.2f} (narrow above {cfg.narrow_share:g})"
+            f"steering gain |omega_op| / |omega_r| over {stats.turning_s:.0f} s of assisted turns the same way "
+            f"outside the full-assistance zone: {gain:.2f} (narrowing above {cfg.reference_gain:g}): x{f_gain:.2f}"
         )
     else:
         lines.append(
-            f"overrides far from danger: too little assisted time far from danger ({stats.assisted_far_s:.1f} s "
-            f"< {cfg.min_assisted_s:g} s) to judge"
+            f"steering gain: too few assisted turns to judge ({stats.turning_s:.1f} s < {cfg.min_turning_s:g} s): x1"
         )
-        share = math.nan
-    scale, rule = 1.0, "keep"
-    if stats.near_miss_rate > cfg.widen_rate:
+    scale = min(hi_f, max(lo_f, f_near * f_gain))
+    if rate > cfg.guard * cfg.widen_rate and scale < 1.0:
+        scale = 1.0
+        lines.append(f"near-misses above {cfg.guard:g} x the threshold: no narrowing (safety first)")
+    if abs(scale - 1.0) < cfg.deadband:
+        scale, rule = 1.0, "keep"
+        lines.append(f"-> keep: the evidence moves the interval by less than {cfg.deadband:.0%}")
+    elif scale > 1.0:
         rule = "widen"
-        scale = 1.0 + min(cfg.max_step, cfg.gain * (stats.near_miss_rate - cfg.widen_rate) / cfg.widen_rate)
-        lines.append(f"-> widen: near-misses above the threshold; scale x{scale:.2f} (at most x{1 + cfg.max_step:.2f})")
-    elif math.isfinite(share) and share > cfg.narrow_share:
-        rule = "narrow"
-        scale = 1.0 - min(cfg.max_step, cfg.gain * (share - cfg.narrow_share) / cfg.narrow_share)
-        lines.append(
-            f"-> narrow: the user overrides help far from danger; scale x{scale:.2f} (at least x{1 - cfg.max_step:.2f})"
-        )
+        lines.append(f"-> widen: scale x{scale:.2f} (at most x{hi_f:.2f})")
     else:
-        lines.append("-> keep: neither threshold is passed")
+        rule = "narrow"
+        lines.append(f"-> narrow: scale x{scale:.2f} (at least x{lo_f:.2f})")
     lo, hi = scaled_interval(base, scale, cfg)
     lines.append(
         f"fitted interval [{lo:.2f}, {hi:.2f}] m (bounds d_Amin {list(cfg.d_Amin_bounds)}, d_Amax "
