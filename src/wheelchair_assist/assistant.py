@@ -134,6 +134,9 @@ class PlanOutput:
     scene: Scene
 
 
+_MAX_COORD = 1.0e6
+
+
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
     if points is None:
         return np.zeros((0, width)), 0
@@ -145,7 +148,8 @@ def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, in
             arr = arr.reshape(-1, width)
         except ValueError:
             return np.zeros((0, width)), int(arr.size)
-    ok = np.isfinite(arr).all(axis=1)
+    # Out of range (beyond 1e6 m) counts as invalid too: squared distances of such points overflow.
+    ok = (np.isfinite(arr) & (np.abs(arr) < _MAX_COORD)).all(axis=1)
     return arr[ok], int(arr.shape[0] - np.count_nonzero(ok))
 
 
