@@ -244,7 +244,11 @@ def _add_batch_options(p: argparse.ArgumentParser, trials: int) -> None:
     p.add_argument("--seed", type=int, default=0, help="master seed; per-trial seeds derive from it")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: min(2, CPUs))")
     p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR", help="output folder")
-    p.add_argument("--user", default=None, help="impairment: right-weak, left-weak, tremor, lag, none (a+b chains)")
+    p.add_argument(
+        "--user",
+        default=None,
+        help="impairment: right-weak, left-weak, tremor, lag, oversteer, understeer, none (a+b chains)",
+    )
     p.add_argument("--planner", default=None, help="planner name (default: riskrrt when available, else direct)")
     p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
     p.add_argument("--timeout", type=float, default=None, metavar="S", help="shorter trials (s)")

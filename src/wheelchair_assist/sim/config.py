@@ -125,7 +125,8 @@ class UserConfig:
     Each trial draws its cruise ``speed`` (m/s), ``lookahead`` (m) and reaction ``noise`` (rad/s, the
     standard deviation of an AR(1) disturbance of the intended omega with time constant ``noise_tau`` s)
     uniformly from the given ``[low, high]`` ranges. ``impairment`` names a joystick filter
-    (``right-weak``, ``left-weak``, ``tremor``, ``lag``, ``none``, or several joined with ``+``);
+    (``right-weak``, ``left-weak``, ``tremor``, ``lag``, ``oversteer``, ``understeer``, ``none``, or several
+    joined with ``+``);
     ``omega_th`` (rad/s) is the weak signal's threshold (DESIGN 9: -0.1 in the paper's simulation; its
     sign is flipped for ``left-weak``). Turns sharper than ``turn_in_place_deg`` are made on the spot at
     ``turn_rate`` rad/s; the speed falls with ``cos`` of the heading error, never below
