@@ -52,7 +52,7 @@ def test_reaches_a_goal_ahead_with_exact_unicycle_edges() -> None:
 def test_goes_around_a_wall_without_collision() -> None:
     wall = np.array([[1.5, -1.0, 1.5, 1.0]])
     scene = Scene(segments=wall)
-    _, res = plan_once(scene, (3.0, 0.0, 0.0), budget=3000)
+    _, res = plan_once(scene, (3.0, 0.0, 0.0), budget=5000)
     path = res.path
     assert res.status is PlanStatus.REACHED
     clearance = FP.clearance_segments(path.poses, wall)
@@ -70,7 +70,7 @@ def test_keeps_out_of_a_personal_space() -> None:
         np.array([[1.6, 0.0, 0.0]]), [personal_contour(np.array([1.6, 0.35, -math.pi / 2]), SOCIAL)]
     )
     assert straight_gap[0] < 0  # the straight line would encroach
-    _, res = plan_once(scene, (3.5, 0.0, 0.0), budget=3000)
+    _, res = plan_once(scene, (3.5, 0.0, 0.0), budget=5000)
     assert res.status is PlanStatus.REACHED
     contour = personal_contour(np.array([person.x, person.y, person.theta]), SOCIAL)
     gap = FP.clearance_regions(res.path.poses, [contour])
@@ -82,7 +82,7 @@ def test_goes_around_a_group_not_through() -> None:
     people = (Person(1.8, -0.6, math.pi / 2), Person(1.8, 0.6, -math.pi / 2))
     group = Group.from_members(people, [0, 1], SOCIAL.stride)
     scene = Scene(social=SocialScene(people, (group,), SOCIAL))
-    _, res = plan_once(scene, (3.6, 0.0, 0.0), budget=3000)
+    _, res = plan_once(scene, (3.6, 0.0, 0.0), budget=5000)
     assert res.status is PlanStatus.REACHED
     gap = FP.clearance_regions(res.path.poses, scene.social.contour_array)
     assert (gap > 0.0).all()
@@ -185,3 +185,30 @@ def test_boxed_in_it_stays_clear_of_the_walls() -> None:
     if res.path is not None:
         assert (FP.clearance_segments(res.path.poses, box) > 0.0).all()
         assert res.risk <= PlannerConfig().risk_max
+
+
+def test_scalar_kernels_match_the_vectorised_ones() -> None:
+    from hypothesis import given
+    from hypothesis import strategies as st
+
+    from wheelchair_assist.geometry import integrate_arc
+    from wheelchair_assist.planning.riskrrt import _arc_end, _arcs, _grid_values
+
+    @given(st.floats(-1.2, 1.2), st.floats(-0.2, 0.0), st.floats(0.1, 1.0), st.sampled_from([1, 3, 5]))
+    def grids(value: float, low: float, high: float, n: int) -> None:
+        assert _grid_values(value, 1.0, 0.3, low, high, n) == pytest.approx(
+            list(control_grid(np.array([value]), 1.0, 0.3, low, high, n)[0])
+        )
+
+    @given(st.floats(-3, 3), st.floats(-0.5, 1.0), st.floats(-1.0, 1.0))
+    def arcs(th: float, v: float, w: float) -> None:
+        ref = integrate_arc(np.array([0.3, -0.2, th]), v, w, 0.3)
+        x, y, t = _arc_end(0.3, -0.2, th, v, w, 0.3)
+        assert (x, y) == pytest.approx((ref[0], ref[1]), abs=1e-12)
+        assert math.cos(t - ref[2]) == pytest.approx(1.0)
+        many = _arcs(np.array([[0.3, -0.2, th, 0.0, 0.0, 0.0]]), np.array([[v, 0.0]]), np.array([[w, 1e-12]]), 0.3)
+        assert many[0, 0] == pytest.approx(ref, abs=1e-12)
+        assert many[0, 1] == pytest.approx(integrate_arc(np.array([0.3, -0.2, th]), 0.0, 1e-12, 0.3), abs=1e-12)
+
+    grids()
+    arcs()

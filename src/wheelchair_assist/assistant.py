@@ -134,7 +134,8 @@ class PlanOutput:
     scene: Scene
 
 
-_MAX_COORD = 1.0e6
+#: Largest coordinate (m) an input point may have; farther ones are rejected as out of range.
+MAX_COORDINATE = 1.0e6
 
 
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
@@ -148,8 +149,9 @@ def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, in
             arr = arr.reshape(-1, width)
         except ValueError:
             return np.zeros((0, width)), int(arr.size)
-    # Out of range (beyond 1e6 m) counts as invalid too: squared distances of such points overflow.
-    ok = (np.isfinite(arr) & (np.abs(arr) < _MAX_COORD)).all(axis=1)
+    # Finite but absurd coordinates (beyond MAX_COORDINATE m) are out of range too: they would overflow
+    # the distance computations.
+    ok = (np.isfinite(arr) & (np.abs(arr) <= MAX_COORDINATE)).all(axis=1)
     return arr[ok], int(arr.shape[0] - np.count_nonzero(ok))
 
 

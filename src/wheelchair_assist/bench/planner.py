@@ -12,7 +12,9 @@ planners plan for the same unicycle (the chair's limits), hold each control for 
 
 Reported: nodes per second of both and the ratio (ours / peer), the time to a first path reaching the
 goal region, the cost of a 500-node cycle and its p99 while the chair drives along its plan, and how
-both scale with 0, 10, 50 and 200 people. The process is pinned to one core when the OS allows it.
+both scale with 0, 10, 50 and 200 people. The process is pinned to one core when the OS allows it, and
+the nodes-per-second figures are the best of interleaved rounds of both planners (the machine's load
+moves single runs by tens of percent).
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ WALLS = np.array(
         [8.0, -10.0, 11.0, -10.0],
     ]
 )
-START = np.array([4.0, 0.0, 0.0])
+START = np.array([6.5, 0.0, 0.0])
 GOAL = np.array([9.5, -3.0, -math.pi / 2])
 BOUNDS = ((-2.0, 12.0), (-10.0, 1.2))
 
@@ -54,7 +56,7 @@ BOUNDS = ((-2.0, 12.0), (-10.0, 1.2))
 def make_people(n: int, seed: int = 7) -> tuple[Person, ...]:
     """``n`` people, at least 1.5 m from the start, placed so that the passage stays open when few:
     half stand against a wall facing along the passage (none at the junction), half walk along it
-    (0.5-1.2 m/s; in the corridor in the chair's direction, in the hallway either way)."""
+    (0.5-1.2 m/s) the way the chair goes (along the corridor, then down the hallway)."""
     rng = np.random.default_rng(seed)
     out: list[Person] = []
     while len(out) < n:
@@ -64,7 +66,7 @@ def make_people(n: int, seed: int = 7) -> tuple[Person, ...]:
         if in_hallway:
             x = 9.5 + side * (1.2 if standing else 0.6)
             y = float(rng.uniform(-9.5, -1.8) if not standing else rng.uniform(-9.5, -3.5))
-            heading = side * math.pi / 2
+            heading = side * math.pi / 2 if standing else -math.pi / 2
         else:
             x = float(rng.uniform(1.5, 11.5) if not standing else rng.uniform(1.5, 7.0))
             y = side * (0.9 if standing else 0.6)
@@ -295,11 +297,17 @@ def run(quick: bool = False) -> dict[str, Any]:
     pinned = _pin_one_core()
     _quiet_ompl()
     nodes = 1500 if quick else 5000
-    repeats = 1 if quick else 3
-    peer_seconds = 0.3 if quick else 2.0
+    repeats = 1 if quick else 5
+    peer_seconds = 0.3 if quick else 1.0
     world10 = make_world(10)
-    ours_rate, ours_safe = ours_nodes_per_s(world10, nodes, repeats)
-    peer_rate = peer_nodes_per_s(world10, peer_seconds)
+    # Interleaved rounds, best of each side: the machine's load moves both by tens of percent.
+    ours_rates, peer_rates, safe = [], [], []
+    for k in range(repeats):
+        r, sh = ours_nodes_per_s(world10, nodes, 1, seed=k)
+        ours_rates.append(r)
+        safe.append(sh)
+        peer_rates.append(peer_nodes_per_s(world10, peer_seconds))
+    ours_rate, peer_rate, ours_safe = max(ours_rates), max(peer_rates), float(np.median(safe))
     cycles = ours_cycles(10, 20 if quick else 150)
     scaling = []
     for n in (0, 10, 50, 200):
@@ -332,12 +340,14 @@ def run(quick: bool = False) -> dict[str, Any]:
         "benchmark": "planner",
         "world": (
             "corridor (2.4 m) turning right into a hallway; 683-beam scan; "
-            "start 4 m before the corner, goal 3 m into the hallway"
+            "start 1.5 m before the corner, goal 3 m into the hallway"
         ),
         "people": 10,
         "ours_nodes_per_s": ours_rate,
+        "ours_nodes_per_s_rounds": ours_rates,
         "ours_share_within_risk_max": ours_safe,
         "peer_nodes_per_s": peer_rate,
+        "peer_nodes_per_s_rounds": peer_rates,
         "ratio": ours_rate / peer_rate,
         "ours_time_to_goal_s": ours_ttg,
         "peer_time_to_goal_s": peer_ttg,

@@ -48,12 +48,13 @@ def control_grid(
     zero (so the planner can always go straight or stop), for ``n >= 3``.
     """
     v = np.asarray(value, dtype=float).reshape(-1)
-    lo = np.clip(v - rate * dt, low, high)
-    hi = np.clip(v + rate * dt, low, high)
+    # minimum/maximum rather than clip: cheaper on the small arrays of the growth loop.
+    lo = np.minimum(np.maximum(v - rate * dt, low), high)
+    hi = np.minimum(np.maximum(v + rate * dt, low), high)
     if n == 1:
-        grid = np.clip(v, low, high)[:, None]
+        grid = np.minimum(np.maximum(v, low), high)[:, None]
     else:
-        grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, n)[None, :]
+        grid = lo[:, None] + (hi - lo)[:, None] * (np.arange(n) / (n - 1))[None, :]
     contains_zero = (lo <= 0.0) & (hi >= 0.0)
     if contains_zero.any() and n >= 3:
         # Snap the interior value closest to zero, so that both bounds stay in the grid.
@@ -99,6 +100,41 @@ def _shallowest(depth: IntArray, mask: np.ndarray, limit: int) -> np.ndarray:
     return np.asarray(depth <= max_depth)
 
 
+def _grid_values(value: float, rate: float, dt: float, low: float, high: float, n: int) -> list[float]:
+    """One node's :func:`control_grid` as floats (the same values)."""
+    lo = min(high, max(low, value - rate * dt))
+    hi = min(high, max(low, value + rate * dt))
+    if n == 1:
+        return [min(high, max(low, value))]
+    grid = [lo + (hi - lo) * i / (n - 1) for i in range(n)]
+    if n >= 3 and lo <= 0.0 <= hi:
+        k = 1 + min(range(n - 2), key=lambda i: abs(grid[1 + i]))
+        grid[k] = 0.0
+    return grid
+
+
+def _arcs(states: FloatArray, v: FloatArray, w: FloatArray, dt: float) -> FloatArray:
+    """End poses ``(K, C, 3)`` of controls ``v, w (K, C)`` held ``dt`` s from nodes ``states (K, 6+)``: the
+    exact arc of :func:`~wheelchair_assist.geometry.integrate_arc`, without its generality (hot loop)."""
+    half = (0.5 * dt) * w
+    small = np.abs(half) < 1e-9
+    chord = (v * dt) * np.where(small, 1.0, np.sin(half) / np.where(small, 1.0, half))
+    heading = states[:, 2:3] + half
+    out = np.empty((*v.shape, 3))
+    out[..., 0] = states[:, 0:1] + chord * np.cos(heading)
+    out[..., 1] = states[:, 1:2] + chord * np.sin(heading)
+    out[..., 2] = np.pi - np.mod(np.pi - (states[:, 2:3] + w * dt), 2.0 * np.pi)  # wrapped to (-pi, pi]
+    return out
+
+
+def _arc_end(x: float, y: float, th: float, v: float, w: float, dt: float) -> tuple[float, float, float]:
+    """The exact arc of :func:`~wheelchair_assist.geometry.integrate_arc` for one pose, in floats."""
+    half = 0.5 * w * dt
+    chord = v * dt * (math.sin(half) / half if abs(half) > 1e-12 else 1.0)
+    h = th + half
+    return x + chord * math.cos(h), y + chord * math.sin(h), math.remainder(th + w * dt, math.tau)
+
+
 class _Tree:
     """Struct-of-arrays storage; parents always precede their children."""
 
@@ -131,6 +167,23 @@ class _Tree:
         par = np.maximum(parents, 0)
         change = np.abs(states[:, 3] - self.state[par, 3]) + np.abs(states[:, 4] - self.state[par, 4])
         self.effort[idx] = np.where(parents >= 0, self.effort[par] + change, 0.0)
+        self.tried[idx] = False
+        self.n += k
+        return idx
+
+    def add_chain(self, states: FloatArray, parent: int, node_risk: FloatArray, path_risk: FloatArray) -> IntArray:
+        """Add a chain of nodes ``states (K, 6)``, each the child of the previous, the first of ``parent``."""
+        k = states.shape[0]
+        idx = np.arange(self.n, self.n + k)
+        self.state[idx, :6] = states
+        self.state[idx, 6] = np.cos(states[:, 2])
+        self.state[idx, 7] = np.sin(states[:, 2])
+        self.parent[idx] = np.concatenate([[parent], idx[:-1]])
+        self.depth[idx] = self.depth[parent] + 1 + np.arange(k)
+        self.node_risk[idx] = node_risk
+        self.path_risk[idx] = path_risk
+        controls = np.vstack([self.state[parent, 3:5], states[:, 3:5]])
+        self.effort[idx] = self.effort[parent] + np.cumsum(np.abs(np.diff(controls, axis=0)).sum(axis=1))
         self.tried[idx] = False
         self.n += k
         return idx
@@ -358,12 +411,11 @@ class RiskRRT:
         # Nodes that existed when the cycle began are found through a k-d tree (the nearest few by
         # distance, then the full score); nodes grown during the cycle are scored exhaustively.
         n_old = tree.n
-        index = cKDTree(tree.state[:n_old, :2]) if n_old > _KD_MIN else None
+        index = self._open_index(n_old) if n_old > _KD_MIN else None
         while grown < cfg.node_budget:
             if tree.n - n_old > _KD_REBUILD:
                 n_old = tree.n
-                index = cKDTree(tree.state[:n_old, :2])
-            k_near = min(_KD_NEIGHBOURS, n_old)
+                index = self._open_index(n_old)
             if cfg.time_cap_s is not None and time.perf_counter() - start > cfg.time_cap_s:
                 return grown, StopReason.TIME_CAP
             b = min(cfg.batch, cfg.node_budget - grown)
@@ -376,7 +428,7 @@ class RiskRRT:
             u = self._rng.random((b, 3))
             samples = center + (u[:, :2] * 2.0 - 1.0) * half
             samples[u[:, 2] < cfg.goal_bias] = goal[:2]
-            chosen = self._choose_nodes(samples, index, n_old, k_near)
+            chosen = self._choose_nodes(samples, index, n_old)
             ok = chosen >= 0
             if not ok.all():
                 samples, chosen = samples[ok], chosen[ok]
@@ -386,7 +438,7 @@ class RiskRRT:
             # ending closest to it (see _assign_controls for samples that share a node).
             ns = tree.state[chosen]
             v_all, w_all = self._controls(ns)
-            ends = integrate_arc(ns[:, None, :3], v_all, w_all, cfg.dt)  # (K, C, 3)
+            ends = _arcs(ns, v_all, w_all, cfg.dt)  # (K, C, 3)
             d2 = (ends[..., 0] - samples[:, 0:1]) ** 2 + (ends[..., 1] - samples[:, 1:2]) ** 2
             d2[tree.tried[chosen]] = np.inf
             assigned = _assign_controls(chosen, d2, n_c)
@@ -429,28 +481,45 @@ class RiskRRT:
 
     def _connect(self, node: int, goal: FloatArray, steps: int) -> IntArray:
         """Grow a chain of up to ``steps`` nodes from ``node`` toward the goal, each taking the grid control
-        whose end is closest to it, and stop at the goal or at the first node over ``risk_max``. Returns the
-        new nodes' indices."""
-        tree, cfg = self._tree, self.cfg
-        state = tree.state[node, :6].copy()
-        states, picks = [], []
+        whose end is nearest the goal plus ``rotation_weight`` times the heading error toward it (a steady
+        approach rather than the zig-zag of the nearest end), and stop at the goal or at the first node over
+        ``risk_max``. The first step tries every untried control, the next ones the grid's fastest speed
+        with each turn rate. Returns the new nodes' indices. Scalar code: one node at a time."""
+        tree, cfg, chair = self._tree, self.cfg, self.chair
+        dt, gx, gy, tol2 = cfg.dt, float(goal[0]), float(goal[1]), cfg.goal_tolerance**2
+        v_high = min(chair.v_max, cfg.v_max)
+        x, y, th, v, w, t = (float(a) for a in tree.state[node, :6])
+        tried = tree.tried[node]
+        states: list[tuple[float, float, float, float, float, float]] = []
+        picks: list[int] = []
         for k in range(steps):
-            v_all, w_all = self._controls(state[None, :])
-            ends = integrate_arc(state[:3], v_all[0], w_all[0], cfg.dt)  # (C, 3)
-            dx, dy = goal[0] - ends[:, 0], goal[1] - ends[:, 1]
-            d2 = dx * dx + dy * dy
-            # Distance plus the heading error toward the goal at the end of the step: a steady approach
-            # rather than the zig-zag of taking the nearest end every time.
-            score = np.sqrt(d2) + cfg.rotation_weight * np.abs(wrap_angle(np.arctan2(dy, dx) - ends[:, 2]))
-            if k == 0:
-                score[tree.tried[node]] = np.inf
-            c = int(np.argmin(score))
-            if not math.isfinite(score[c]):
+            v_low = max(cfg.v_min, min(self._min_speed, v_high, v + chair.a_max * dt))
+            vs = _grid_values(v, chair.a_max, dt, v_low, v_high, cfg.n_v)
+            ws = _grid_values(w, chair.alpha_max, dt, -chair.omega_max, chair.omega_max, cfg.n_omega)
+            best, pick = math.inf, -1
+            end = (x, y, th)
+            # After the first step only the fastest speed of the grid: the chain heads for the goal.
+            rows = range(len(vs)) if k == 0 else (len(vs) - 1,)
+            for iv in rows:
+                cv = vs[iv]
+                for iw, cw in enumerate(ws):
+                    c = iv * cfg.n_omega + iw
+                    if k == 0 and tried[c]:
+                        continue
+                    ex, ey, eth = _arc_end(x, y, th, cv, cw, dt)
+                    dx, dy = gx - ex, gy - ey
+                    err = abs(math.remainder(math.atan2(dy, dx) - eth, math.tau))
+                    score = math.hypot(dx, dy) + cfg.rotation_weight * err
+                    if score < best:
+                        best, pick, end, vw = score, c, (ex, ey, eth), (cv, cw)
+            if pick < 0:
                 break
-            state = np.array([ends[c, 0], ends[c, 1], ends[c, 2], v_all[0, c], w_all[0, c], state[5] + cfg.dt])
-            states.append(state)
-            picks.append(c)
-            if d2[c] <= cfg.goal_tolerance**2:
+            x, y, th = end
+            v, w = vw
+            t += dt
+            states.append((x, y, th, v, w, t))
+            picks.append(pick)
+            if (gx - x) ** 2 + (gy - y) ** 2 <= tol2:
                 break
         if not states:
             return np.zeros(0, dtype=np.int64)
@@ -460,19 +529,12 @@ class RiskRRT:
         path = 1.0 - (1.0 - tree.path_risk[node]) * np.cumprod(1.0 - risk)
         over = np.flatnonzero(path > cfg.risk_max)
         keep = int(over[0]) + 1 if over.size else len(states)
-        added = []
-        parent = node
-        for k in range(keep):
-            tree.tried[parent, picks[k]] = True
-            idx = tree.add(
-                chain[k : k + 1], np.array([parent]), risk[k : k + 1], path[k : k + 1], tree.depth[[parent]] + 1
-            )
-            self._update_open(np.array([parent]))
-            parent = int(idx[0])
-            added.append(parent)
-        out = np.array(added, dtype=np.int64)
-        self._update_open(out)
-        return out
+        idx = tree.add_chain(chain[:keep], node, risk[:keep], path[:keep])
+        parents = np.concatenate([[node], idx[:-1]])
+        tree.tried[parents, np.array(picks[:keep])] = True
+        self._update_open(parents)
+        self._update_open(idx)
+        return idx
 
     def _reached(self, node: int, goal: FloatArray) -> bool:
         st = self._tree.state[node]
@@ -500,15 +562,22 @@ class RiskRRT:
         proj /= np.maximum(dist, 1e-9)
         score = dist
         score -= k * proj
-        score += cfg.w_risk * risk + k
-        score[~np.broadcast_to(is_open, score.shape)] = np.inf
+        # Closed nodes score inf: added as a (small) per-node offset rather than a boolean mask of the scores.
+        score += np.where(is_open, cfg.w_risk * risk + k, np.inf)
         return score
 
-    def _choose_nodes(self, samples: FloatArray, index: cKDTree | None, n_old: int, k_near: int) -> IntArray:
+    def _open_index(self, n_old: int) -> tuple[cKDTree, IntArray] | None:
+        """A k-d tree of the open nodes among the first ``n_old``, with their indices."""
+        ids = np.flatnonzero(self._tree.is_open[:n_old])
+        if ids.size == 0:
+            return None
+        return cKDTree(self._tree.state[ids, :2]), ids
+
+    def _choose_nodes(self, samples: FloatArray, index: tuple[cKDTree, IntArray] | None, n_old: int) -> IntArray:
         """For each sample ``(B, 2)``, the open node minimising :meth:`_score`; -1 when none is open.
 
-        Nodes indexed by the k-d tree (``< n_old``) are searched among the ``k_near`` nearest; the rest
-        exhaustively.
+        Nodes before ``n_old`` are searched among the ``_KD_NEIGHBOURS`` nearest of those that were open when
+        the k-d tree was built (they rarely close in between); the newer ones exhaustively.
         """
         tree = self._tree
         b = samples.shape[0]
@@ -521,8 +590,9 @@ class RiskRRT:
             best_score = sc[np.arange(b), j]
             best = np.where(np.isfinite(best_score), j + lo, -1)
         if index is not None:
-            _, near = index.query(samples, k=k_near)
-            near = np.asarray(near).reshape(b, -1)
+            kd, ids = index
+            _, pos = kd.query(samples, k=min(_KD_NEIGHBOURS, ids.size))
+            near = ids[np.asarray(pos).reshape(b, -1)]
             sc = self._score(samples, near)
             j = np.argmin(sc, axis=1)
             s_near = sc[np.arange(b), j]
@@ -531,11 +601,13 @@ class RiskRRT:
             best_score = np.where(better, s_near, best_score)
             lost = ~np.isfinite(best_score)
             if lost.any():
-                # Every near node is closed: search all old nodes for those samples.
-                sc = self._score(samples[lost], slice(0, n_old))
-                j = np.argmin(sc, axis=1)
-                found = np.isfinite(sc[np.arange(j.size), j])
-                best[np.flatnonzero(lost)] = np.where(found, j, -1)
+                # Every near node has closed since: search all old open nodes for those samples.
+                old_open = np.flatnonzero(tree.is_open[:n_old])
+                if old_open.size:
+                    sc = self._score(samples[lost], old_open[None, :])
+                    j = np.argmin(sc, axis=1)
+                    found = np.isfinite(sc[np.arange(j.size), j])
+                    best[np.flatnonzero(lost)] = np.where(found, old_open[j], -1)
         return best
 
     def _best_of(self, new: IntArray, goal: FloatArray) -> int:
