@@ -57,23 +57,27 @@ def test_the_steering_gain_counts_same_way_assisted_turns_outside_full_assistanc
 
 def test_an_under_steering_user_widens_and_an_over_steering_user_narrows() -> None:
     n = 4000  # 100 m at 0.5 m/s
+    same = np.full(n, 0.5)
     dips = np.full(n, 1.0)
     dips[::300] = 0.05  # 14 near-misses in 100 m
-    under = fit_interval([_log(dips, np.full(n, 0.2), np.full(n, 0.5))], base=BASE)  # turns 0.4x as hard
-    assert under.rule == "widen" and under.d_Amax > BASE[1] and under.d_Amin > BASE[0]
-    assert under.statistics.near_misses == 14
-    assert under.scale == pytest.approx(math.sqrt(under.statistics.near_miss_rate / 10.0))
-    over = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.9), np.full(n, 0.5))], base=BASE)  # 1.8x
+    near = fit_interval([_log(dips, same, same)], base=BASE)  # steering gain 1: only the near-misses count
+    assert near.rule == "widen" and near.d_Amax > BASE[1] and near.d_Amin > BASE[0]
+    assert near.statistics.near_misses == 14
+    assert near.scale == pytest.approx(math.sqrt(near.statistics.near_miss_rate / 10.0))
+    under = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.4), same)], base=BASE)  # turns 0.8x as hard
+    assert under.rule == "widen" and under.scale == pytest.approx(1.0 / 0.8)
+    over = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.6), same)], base=BASE)  # 1.2x
     assert over.rule == "narrow" and over.d_Amax < BASE[1] and over.d_Amin < BASE[0]
-    assert over.scale == pytest.approx(0.85 / 1.8 if 0.85 / 1.8 > 0.7 else 0.7)
-    calm = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.4), np.full(n, 0.5))], base=BASE)
+    assert over.scale == pytest.approx(1.0 / 1.2)
+    assert fit_interval([_log(np.full(n, 2.5), np.full(n, 0.9), same)], base=BASE).scale == pytest.approx(0.7)
+    calm = fit_interval([_log(np.full(n, 2.5), np.full(n, 0.51), same)], base=BASE)
     assert calm.rule == "keep" and (calm.d_Amin, calm.d_Amax) == BASE
     # Both at once: the factors multiply; past the guard (2 x widen_rate) there is no narrowing.
     many = np.full(n, 2.5)
     many[::100] = 0.05  # 40 per 100 m
-    both = fit_interval([_log(many, np.full(n, 0.9), np.full(n, 0.5))], base=BASE)
+    both = fit_interval([_log(many, np.full(n, 0.9), same)], base=BASE)
     assert both.rule == "keep" and any("safety first" in line for line in both.report)
-    assert any("near-misses" in line for line in under.report)
+    assert any("near-misses" in line for line in near.report)
 
 
 @given(

@@ -7,14 +7,16 @@ interval:
 - **near-misses** widen it: the distance to danger ``d_A`` falls below ``near_miss`` m (one per dip,
   released above ``near_miss_release``). At ``rate`` near-misses per 100 m above ``widen_rate``, the
   factor is ``(rate / widen_rate) ** near_weight`` (help starts farther out); at or below it, 1.
-- **overriding the assistance** narrows it: while the assistance acts (``alpha_omega > min_alpha``)
+- **the steering gain** narrows or widens it: while the assistance acts (``alpha_omega > min_alpha``)
   outside the full-assistance zone (``d_A`` beyond ``d_Amin + far_fraction (d_Amax - d_Amin)``) and
-  user and assistance turn the same way (both faster than ``min_turn`` rad/s), the user's *steering
-  gain* ``g`` is the geometric mean of ``|omega_op| / |omega_r|``. A user who keeps turning harder
-  than the assistance asks, beyond ``reference_gain`` (the gain of a user who needs no correction),
-  overrides help they do not need: the factor is ``reference_gain / g``; otherwise 1. (A user who
-  turns less than the assistance is being helped.) Opposite turns are not counted: away from danger
-  the assistance's short-term plans change often and disagree in sign with any user about as often.
+  user and assistance turn the same way (both faster than ``min_turn`` rad/s), the user's steering
+  gain ``g`` is the geometric mean of ``|omega_op| / |omega_r|``. A user who keeps turning harder than
+  the assistance asks (``g > reference_gain``, 1 by default) overrides help they do not need: the
+  factor ``(reference_gain / g) ** gain_weight`` narrows the interval. A user who keeps turning less
+  (``g < reference_gain``: the assistance has to add the turn, the under-steering that leads to
+  near-misses) gets the same factor, above 1, and the interval widens. Opposite turns are not
+  counted: away from danger the assistance's short-term plans change often and disagree in sign with
+  any user about as often.
 
 The scale is the product of the two factors, each and the product within ``1 +/- max_step``; a change
 smaller than ``deadband`` is no change, and with more than ``guard`` times ``widen_rate`` near-misses
@@ -46,12 +48,13 @@ class IntervalFitConfig:
     far_fraction: float = 0.0
     min_alpha: float = 0.05
     min_turn: float = 0.05
-    reference_gain: float = 0.85
+    reference_gain: float = 1.0
+    gain_weight: float = 1.0
     min_turning_s: float = 10.0
     moving_speed: float = 0.05
     near_weight: float = 0.5
     max_step: float = 0.3
-    deadband: float = 0.03
+    deadband: float = 0.05
     guard: float = 2.0
     d_Amin_bounds: tuple[float, float] = (0.3, 1.0)
     d_Amax_bounds: tuple[float, float] = (1.5, 5.0)
@@ -60,6 +63,7 @@ class IntervalFitConfig:
     def __post_init__(self) -> None:
         check.positive(self, "near_miss", "near_miss_release", "widen_rate", "min_turn", "reference_gain")
         check.positive(self, "max_step", "min_gap", "moving_speed", "guard", "near_weight")
+        check.non_negative(self, "gain_weight")
         check.non_negative(self, "deadband")
         check.non_negative(self, "min_turning_s")
         check.fraction(self, "far_fraction")
@@ -179,10 +183,11 @@ def decide(stats: IntervalStatistics, base: tuple[float, float], cfg: IntervalFi
     gain = stats.steering_gain
     f_gain = 1.0
     if stats.turning_s >= cfg.min_turning_s and math.isfinite(gain):
-        f_gain = min(1.0, max(lo_f, cfg.reference_gain / gain)) if gain > 0 else 1.0
+        f_gain = min(hi_f, max(lo_f, (cfg.reference_gain / gain) ** cfg.gain_weight)) if gain > 0 else hi_f
         lines.append(
             f"steering gain |omega_op| / |omega_r| over {stats.turning_s:.0f} s of assisted turns the same way "
-            f"outside the full-assistance zone: {gain:.2f} (narrowing above {cfg.reference_gain:g}): x{f_gain:.2f}"
+            f"outside the full-assistance zone: {gain:.2f} (reference {cfg.reference_gain:g}; above it narrows, "
+            f"below it widens): x{f_gain:.2f}"
         )
     else:
         lines.append(
