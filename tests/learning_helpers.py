@@ -20,10 +20,12 @@ def drive(
     source: str = "synthetic",
     rng: np.random.Generator | None = None,
     jitter: float = 0.0,
+    blocked_s: float = 0.0,
 ) -> DriveLog:
     """A log that drives through ``waypoints`` at ``speed`` (m/s), stands still ``dwell_s`` s at the end,
     and for each ``(k, seconds)`` in ``pauses`` stops that long at waypoint ``k``. ``jitter`` (m) moves the
-    end point (as real parking does)."""
+    end point (as real parking does). ``blocked_s`` ends the log with the chair held still that long
+    while the user pushes the stick (blocked by an obstacle)."""
     pts = [np.asarray(p, dtype=float) for p in waypoints]
     if rng is not None and jitter > 0:
         pts[-1] = pts[-1] + rng.normal(0.0, jitter, 2)
@@ -54,6 +56,9 @@ def drive(
     t += dt
     if dwell_s > 0:
         still(float(end[0]), float(end[1]), last_th, dwell_s)
+    for _ in range(round(blocked_s / dt)):
+        rows.append([t, end[0], end[1], last_th, 0.0, 0.0, speed, -0.2, 0.0, 0.0, 1.0, 0.0])
+        t += dt
     arr = np.asarray(rows, dtype=float)
     cols = {name: arr[:, i].copy() for i, name in enumerate(LOG_FIELDS)}
     at_rest = (cols["v_op"] == 0.0) & (cols["omega_op"] == 0.0)

@@ -81,6 +81,17 @@ def test_stops_need_the_dwell_time_and_the_log_end_is_a_stop() -> None:
     assert find_stops(log, PlaceLearningConfig(end_is_stop=False)) == []
 
 
+def test_a_blocked_chair_is_no_stop() -> None:
+    cfg = PlaceLearningConfig()
+    # Held still with the stick pushed (an obstacle in the way) for 10 s, then the log ends: no stop.
+    assert find_stops(drive([(0.0, 0.0), (3.0, 0.0)], blocked_s=10.0), cfg) == []
+    # A short hold (under min_dwell_s) still ends where the user parks.
+    assert [s.kind for s in find_stops(drive([(0.0, 0.0), (3.0, 0.0)], blocked_s=1.0), cfg)] == ["end"]
+    # Three drives stuck at the same spot make no place.
+    stuck = [drive([(0.0, 0.0), (3.0, 0.0)], blocked_s=10.0) for _ in range(4)]
+    assert learn_places(stuck).places == ()
+
+
 def test_a_place_needs_min_visits() -> None:
     logs = [drive([(0.0, 0.0), (5.0, 0.0)]) for _ in range(2)] + [drive([(5.0, 0.0), (0.0, 0.0)])]
     assert learn_places(logs, PlaceLearningConfig(min_visits=3)).places == ()

@@ -22,9 +22,11 @@ from .logs import DriveLog
 class PlaceLearningConfig:
     """How stops are found and clustered.
 
-    A *stop* is a run of at least ``min_dwell_s`` s with the speed made good below ``v_stop`` (m/s) and
-    the turn rate below ``omega_stop`` (rad/s); with ``end_is_stop`` the last pose of every log is one
-    too (a drive ends where the user parks). Legs shorter than ``min_leg`` m are not trips. Arrival
+    A *stop* is a run of at least ``min_dwell_s`` s with the stick at rest, the speed made good below
+    ``v_stop`` (m/s) and the turn rate below ``omega_stop`` (rad/s): the user chose to stop. With
+    ``end_is_stop`` the last pose of every log is one too (a drive ends where the user parks), unless
+    the log ends with the chair blocked (still for ``min_dwell_s`` with the stick pushed): a chair held
+    by an obstacle is not where its user meant to go. Legs shorter than ``min_leg`` m are not trips. Arrival
     stops within ``eps`` m of each other chain into a place when at least ``min_visits`` of them are
     together (DBSCAN) and the place has at least ``min_share`` of all arrivals; the others are ignored.
     """
@@ -94,28 +96,17 @@ def find_stops(log: DriveLog, cfg: PlaceLearningConfig, index: int = 0) -> list[
     if n == 0:
         return []
     t = log["t"]
+    x, y, th = log["x"], log["y"], log["theta"]
     still = (np.abs(log["v"]) < cfg.v_stop) & (np.abs(log["omega"]) < cfg.omega_stop)
     out: list[Stop] = []
-    for a, b in _runs(still):
+    for a, b in _runs(still & log.at_rest):
         if t[b - 1] - t[a] + _step(t) >= cfg.min_dwell_s:
             k = (a + b - 1) // 2
-            out.append(
-                Stop(
-                    index, float(t[a]), float(t[b - 1]), float(log["x"][k]), float(log["y"][k]), float(log["theta"][k])
-                )
-            )
-    if cfg.end_is_stop and (not out or out[-1].t_end < t[-1] - 1e-9):
-        out.append(
-            Stop(
-                index,
-                float(t[-1]),
-                float(t[-1]),
-                float(log["x"][-1]),
-                float(log["y"][-1]),
-                float(log["theta"][-1]),
-                "end",
-            )
-        )
+            out.append(Stop(index, float(t[a]), float(t[b - 1]), float(x[k]), float(y[k]), float(th[k])))
+    held = _runs(still & ~log.at_rest)
+    blocked = bool(held) and held[-1][1] == n and t[-1] - t[held[-1][0]] + _step(t) >= cfg.min_dwell_s
+    if cfg.end_is_stop and not blocked and (not out or out[-1].t_end < t[-1] - 1e-9):
+        out.append(Stop(index, float(t[-1]), float(t[-1]), float(x[-1]), float(y[-1]), float(th[-1]), "end"))
     return out
 
 
