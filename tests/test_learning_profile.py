@@ -109,3 +109,43 @@ def test_apply_profile_adds_goals_selects_the_learned_prior_and_applies_the_inte
     a = profile.assistance
     assert (fitted.config.sharing.d_Amin, fitted.config.sharing.d_Amax) == (a.d_Amin, a.d_Amax)
     assert math.isfinite(a.d_Amin)
+
+
+def test_the_ros_parameters_take_a_profile(learned: object, tmp_path: Path) -> None:
+    import pickle
+
+    from wheelchair_assist.ros.params import params_from_mapping, with_profile
+
+    path = save_profile(learned.profile, tmp_path / "ada.yaml")  # type: ignore[attr-defined]
+    params = params_from_mapping({"node": {"preset_goals": [3.0, 1.0, 0.0], "profile": str(path)}})
+    applied, model, notes = with_profile(params)
+    goals = np.asarray(applied.node.preset_goals).reshape(-1, 3)
+    assert goals.shape == (3, 3) and np.allclose(goals[0], [3.0, 1.0, 0.0])
+    assert applied.assistant.intention.prior == "learned" and model is not None and applied.node.profile == ""
+    assert str(path) in notes[0]
+    # The goal model travels to the planner process by pickling.
+    again = pickle.loads(pickle.dumps(model))
+    pose = np.array([0.5, 0.2, 0.3])
+    assert np.allclose(again.prior(pose, goals[1:]), model.prior(pose, goals[1:]))  # type: ignore[attr-defined]
+    plain, none, no_notes = with_profile(params_from_mapping({}))
+    assert none is None and no_notes == () and plain.assistant.intention.prior != "learned"
+
+
+def test_drive_takes_a_profile_and_its_recording_resimulates(learned: object, tmp_path: Path) -> None:
+    from wheelchair_assist.viz.session import DriveOptions, DriveSession, resimulate
+
+    path = save_profile(learned.profile, tmp_path / "ada.yaml")  # type: ignore[attr-defined]
+    session = DriveSession(DriveOptions(seed=3, record=tmp_path / "d.mcap", source="script", profile=path))
+    assert session.episode.assistant.intention.model is not None
+    assert session.episode.cfg.intention.prior == "learned"
+    assert any("learned goals" in n for n in session.profile_notes)
+    session.set_axes(0.0, 0.6)
+    for _ in range(40):
+        session.step()
+    session.close()
+    from wheelchair_assist.recording import read_recording
+
+    rec = read_recording(session.recordings[0])
+    assert rec.meta["profile"] == str(path)
+    report = resimulate(rec)
+    assert report.identical, report.render()

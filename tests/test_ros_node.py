@@ -324,3 +324,23 @@ def test_a_recording_reads_back_and_reruns(rig: Any, tmp_path: Path) -> None:
     # Both ran the same core on the same inputs; only the planner's timing differs (it ran in its own thread).
     assert report.max_dv < 0.2 and report.stop_mismatches <= 2
     assert "steps re-run" in report.render()
+
+
+def test_a_user_profile_reaches_both_loops(rig: Any, tmp_path: Path) -> None:
+    from learning_helpers import drive
+    from wheelchair_assist.learning import LearnConfig, learn_profile, save_profile
+    from wheelchair_assist.learning.grid import grid_from_segments
+
+    room = np.array([[-1.0, -1.0, 7.0, -1.0], [7.0, -1.0, 7.0, 3.0], [7.0, 3.0, -1.0, 3.0], [-1.0, 3.0, -1.0, -1.0]])
+    logs = [drive([(0.0, 0.0), (6.0, 2.0)] if k % 2 == 0 else [(6.0, 2.0), (0.0, 0.0)]) for k in range(6)]
+    grid = grid_from_segments(room, resolution=0.25, clearance=0.3)
+    profile = learn_profile(logs, grid=grid, grid_source="room", cfg=LearnConfig(iterations=3)).profile
+    path = save_profile(profile, tmp_path / "ada.yaml")
+    r = rig({"node": {"profile": str(path)}})
+    goals = np.asarray(r.assist.params.node.preset_goals).reshape(-1, 3)
+    assert goals.shape[0] == 2 and r.assist.cfg.intention.prior == "learned"
+    assert r.assist._loop is not None and r.assist._loop.assistant.intention.model is not None
+    r.axes = [0.0, 0.6]
+    r.ranges = scan_ranges()[0]
+    assert r.wait_until(lambda: r.assist.planner_report.cycles >= 3, 8.0)
+    r.close()

@@ -308,7 +308,7 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     record = None if args.no_record else (args.record or default_recording(args.scenario))
     source = "script" if script is not None else "keyboard/gamepad"
     opts = DriveOptions(args.scenario, args.policy, args.impairment, args.planner, args.seed, args.timeout, record,
-                        source)  # fmt: skip
+                        source, args.profile)  # fmt: skip
     try:
         session = DriveSession(opts)
     except (ValueError, RecordingError) as exc:
@@ -402,6 +402,9 @@ def _add_interactive_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
     p.add_argument("--size", type=_window_size, default=(1280, 800), metavar="WxH", help="window size in px")
     p.add_argument("--screenshot", type=Path, default=None, metavar="PNG", help="save the last frame")
     p.add_argument("--max-seconds", type=float, default=None, metavar="S", help="stop after S simulated seconds")
+    p.add_argument(
+        "--profile", type=Path, default=None, metavar="PROFILE", help="a user profile (wheelchair-assist learn)"
+    )
     p.set_defaults(handler=_cmd_drive)
 
     p = sub.add_parser("replay", help="play a recording in the window, render it (GIF/MP4, plots), or re-run it")
@@ -442,7 +445,7 @@ def _cmd_ros(args: argparse.Namespace) -> int:
     from .recording import RecordingError
 
     try:
-        return run_node(args.params, args.record, args.ros_args)
+        return run_node(args.params, args.record, args.ros_args, args.profile)
     except RecordingError as exc:
         print(f"wheelchair-assist: error: {exc}", file=sys.stderr)
         return 2
@@ -496,6 +499,9 @@ def _add_ros_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p = sub.add_parser("ros", parents=[ros_args], help="the ROS 2 node: joy, scan, odom in; cmd_vel, markers out")
     p.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file (YAML)")
     p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap", help="record inputs and outputs")
+    p.add_argument(
+        "--profile", type=Path, default=None, metavar="PROFILE", help="a user profile (wheelchair-assist learn)"
+    )
     p.set_defaults(handler=_cmd_ros)
 
     p = sub.add_parser("ros-sim", parents=[ros_args], help="a simulated chair over ROS 2 for the node to drive")
@@ -728,7 +734,6 @@ def build_parser() -> argparse.ArgumentParser:
     _add_eval_parser(sub)  # perception on recorded data (issue 5)
     _add_interactive_commands(sub)  # the interactive window: drive, replay (issue 7)
     _add_ros_commands(sub)  # ROS 2 node, simulated chair, replay (issue 6)
-
 
     _add_learning_commands(sub)  # learning the user's habits (issue 9)
     return parser

@@ -67,6 +67,7 @@ from visualization_msgs.msg import MarkerArray
 from ..assistant import Assistant, AssistOutput, Observation
 from ..config import ConfigError, to_mapping, unknown_key_error
 from ..geometry import FloatArray
+from ..intention import GoalModel
 from ..planning import Scene
 from ..recording import STATE_FIELDS, Recorder, state_row
 from ..social import Person, SocialScene
@@ -80,7 +81,7 @@ from .convert import (
     seconds_to_stamp,
     stamp_seconds,
 )
-from .params import NodeParams, load_params, params_from_ros, params_to_mapping, ros_parameters
+from .params import NodeParams, load_params, params_from_ros, params_to_mapping, ros_parameters, with_profile
 from .planner import CycleReply, CycleRequest, PlannerLoop, ScanInput, SocialInput, make_classifier, planner_process
 from .stats import DurationStats, InputStats, PlannerReport, RateMeter
 
@@ -110,11 +111,14 @@ class _PlannerProcess:
     """The slow loop in a process of its own (spawned: no ROS state is inherited), reached by a pipe. Only
     the node's planner thread calls :meth:`call`; waiting for the reply releases the interpreter."""
 
-    def __init__(self, params: NodeParams, nice: int) -> None:
+    def __init__(self, params: NodeParams, nice: int, goal_model: GoalModel | None = None) -> None:
         ctx = multiprocessing.get_context("spawn")
         self._conn, child = ctx.Pipe()
         self.process = ctx.Process(
-            target=planner_process, args=(child, params, nice), name="wheelchair_assist_planner", daemon=True
+            target=planner_process,
+            args=(child, params, nice, goal_model),
+            name="wheelchair_assist_planner",
+            daemon=True,
         )
         self.process.start()
         child.close()
@@ -224,6 +228,9 @@ class AssistNode:
     # -- set-up -------------------------------------------------------------------------------------
 
     def _setup(self, record: str | Path | None) -> None:
+        # A user profile (node.profile) changes the configuration and the pre-set goals of both loops; its
+        # goal model goes to both assistants (the slow loop estimates the short-term goal with it).
+        self.params, goal_model, self.profile_notes = with_profile(self.params)
         cfg = self.params.assistant
         nc = self.params.node
         self.cfg = cfg
@@ -235,11 +242,11 @@ class AssistNode:
         if nc.planner_process:
             if nc.people_source == "perception":
                 make_classifier(nc.classifier)
-            self._worker = _PlannerProcess(self.params, nc.planner_nice)
+            self._worker = _PlannerProcess(self.params, nc.planner_nice, goal_model)
         else:
-            self._loop = PlannerLoop(self.params)
+            self._loop = PlannerLoop(self.params, goal_model)
         # The control loop's assistant: it tracks the slow loop's plans (Assistant.use_plan).
-        self.assistant = Assistant(cfg, None, rng=nc.seed)
+        self.assistant = Assistant(cfg, None, rng=nc.seed, goal_model=goal_model)
         self.assistant.reset(nc.seed)
         self.planner_rejected: dict[str, int] = {}
         self._param_goals = np.asarray(nc.preset_goals, dtype=float).reshape(-1, 3)
@@ -740,9 +747,17 @@ class AssistNode:
         self.diag_pub.publish(self.diagnostics())
 
 
-def run_node(params_path: str | Path | None, record: str | Path | None, ros_args: Sequence[str] = ()) -> int:
-    """``wheelchair-assist ros``: run the node until SIGINT or SIGTERM, then publish a zero command."""
+def run_node(
+    params_path: str | Path | None,
+    record: str | Path | None,
+    ros_args: Sequence[str] = (),
+    profile: str | Path | None = None,
+) -> int:
+    """``wheelchair-assist ros``: run the node until SIGINT or SIGTERM, then publish a zero command.
+    ``profile`` (a user profile file) sets ``node.profile``."""
     params = load_params(params_path)
+    if profile is not None:
+        params = dataclasses.replace(params, node=dataclasses.replace(params.node, profile=str(profile)))
     args = ["wheelchair-assist", "--ros-args", *ros_args] if ros_args else None
     # Our own signal handling: rclpy's would shut the context down before the zero command could go out.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -765,6 +780,8 @@ def run_node(params_path: str | Path | None, record: str | Path | None, ros_args
             f"wheelchair_assist: control {node.cfg.control_rate_hz:g} Hz, planner {node.ncfg.planner} "
             f"{node.cfg.planner_rate_hz:g} Hz, policy {node.cfg.sharing.policy}, people from {node.ncfg.people_source}"
         )
+        if node.profile_notes:
+            log.info("wheelchair_assist: " + "; ".join(node.profile_notes))
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     finally:

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any, Literal, get_args, get_origin
 
 from ..config import AssistantConfig, ConfigError, from_mapping, read_yaml, to_mapping, unknown_key_error
+from ..intention import GoalModel
 from ..perception.config import PerceptionConfig
 from ..planning import planner_names
 from ..sim import World
@@ -125,6 +126,8 @@ class NodeConfig:
       node. ``planner_nice``: how much lower the slow loop's scheduling priority is (Linux nice value).
     - ``switch_interval_s``: the interpreter's thread switch interval in the node's process: another thread
       holds the interpreter for at most this long before the control loop may run.
+    - ``profile``: a user profile (``wheelchair-assist learn``; empty: none): its learned goals join
+      ``preset_goals``, its learned goal prior and (when enabled in it) its fitted interval apply.
     """
 
     topics: TopicsConfig = field(default_factory=TopicsConfig)
@@ -147,6 +150,7 @@ class NodeConfig:
     planner_process: bool = True
     planner_nice: int = 5
     switch_interval_s: float = 0.0005
+    profile: str = ""
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
 
     def __post_init__(self) -> None:
@@ -192,6 +196,25 @@ class NodeParams:
 
     assistant: AssistantConfig = field(default_factory=lambda: params_from_mapping({}).assistant)
     node: NodeConfig = field(default_factory=NodeConfig)
+
+
+def with_profile(params: NodeParams) -> tuple[NodeParams, GoalModel | None, tuple[str, ...]]:
+    """``params`` with the user profile that ``node.profile`` names applied (the configuration, the
+    pre-set goals; ``node.profile`` then empty), the profile's goal model and notes of what changed;
+    ``params`` itself, ``None`` and no notes without a profile."""
+    if not params.node.profile:
+        return params, None, ()
+    import numpy as np
+
+    from ..learning import apply_profile, load_profile
+
+    goals = np.asarray(params.node.preset_goals, dtype=float).reshape(-1, 3)
+    applied = apply_profile(params.assistant, goals, load_profile(params.node.profile))
+    node = dataclasses.replace(
+        params.node, preset_goals=tuple(float(v) for v in applied.preset_goals.ravel()), profile=""
+    )
+    notes = (f"profile {params.node.profile}", *applied.notes)
+    return NodeParams(applied.config, node), applied.goal_model, notes
 
 
 def params_from_mapping(data: Any, source: str = "") -> NodeParams:

@@ -24,6 +24,7 @@ import numpy as np
 from ..assistant import Assistant, Flag, Observation, PlanState
 from ..config import ConfigError
 from ..geometry import FloatArray
+from ..intention import GoalModel
 from ..perception import GroupDetector, HandTunedRule, LegClassifier, PeoplePerception, TreeEnsemble, default_classifier
 from ..perception import LaserScan as CoreScan
 from ..planning import RiskRRT, Scene, make_planner
@@ -101,11 +102,11 @@ class PlannerLoop:
     """The slow loop's state: its assistant (and planner), the people tracker or group detector, and the
     marker builder. :meth:`cycle` runs one cycle."""
 
-    def __init__(self, params: NodeParams) -> None:
+    def __init__(self, params: NodeParams, goal_model: GoalModel | None = None) -> None:
         cfg = params.assistant
         nc = params.node
         self.params = params
-        self.assistant = Assistant(cfg, make_planner(nc.planner, cfg), rng=nc.seed)
+        self.assistant = Assistant(cfg, make_planner(nc.planner, cfg), rng=nc.seed, goal_model=goal_model)
         self.assistant.reset(nc.seed)
         self.perception: PeoplePerception | None = None
         self.groups: GroupDetector | None = None
@@ -212,7 +213,7 @@ class PlannerLoop:
         return bytes(serialize_message(msg))
 
 
-def planner_process(conn: Any, params: NodeParams, nice: int) -> None:
+def planner_process(conn: Any, params: NodeParams, nice: int, goal_model: GoalModel | None = None) -> None:
     """The planner process: answer each :class:`CycleRequest` on ``conn`` with a :class:`CycleReply` until
     ``None`` or the end of the pipe. It ignores SIGINT (the node stops it) and lowers its priority by
     ``nice`` so that the control loop's process wins the processor when both are ready."""
@@ -220,7 +221,7 @@ def planner_process(conn: Any, params: NodeParams, nice: int) -> None:
     with contextlib.suppress(OSError):
         os.nice(nice)
     try:
-        loop = PlannerLoop(params)
+        loop = PlannerLoop(params, goal_model)
     except Exception as exc:
         conn.send(("error", repr(exc)))
         return

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..config import ConfigError
 from ..geometry import FloatArray, Footprint
+from ..intention import GoalModel
 from ..recording import STATE_FIELDS, Recorder, Recording, RecordingError, read_recording
 from ..sim import (
     TRACE_FIELDS,
@@ -195,6 +196,7 @@ class DriveOptions:
     timeout: float | None = None
     record: Path | None = None
     source: str = "keyboard"
+    profile: Path | None = None
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -220,6 +222,18 @@ def _numbered(path: Path, n: int) -> Path:
         k += 1
 
 
+def _with_profile(world: World, profile: Path | None) -> tuple[World, GoalModel | None, tuple[str, ...]]:
+    """``world`` with a user profile applied (its learned goals, prior and interval), the profile's goal
+    model and notes of what changed; ``world`` itself when there is no profile."""
+    if profile is None:
+        return world, None, ()
+    from ..learning import apply_profile, load_profile
+
+    applied = apply_profile(world.assistant, world, load_profile(profile))
+    assert applied.world is not None  # a world was given
+    return applied.world, applied.goal_model, applied.notes
+
+
 class DriveSession:
     """A person driving a scenario: :meth:`set_axes`, then :meth:`step` at the simulation's fixed step."""
 
@@ -229,11 +243,12 @@ class DriveSession:
         base = base.with_trial_length(options.timeout if options.timeout is not None else 3600.0)
         if options.impairment is not None:
             base = base.with_user(options.impairment)
+        base, goal_model, self.profile_notes = _with_profile(base, options.profile)
         self.world = base
         cfg = base.assistant
         hand = ImpairedHand(base.user.impairment, base.user.omega_th, cfg.chair, cfg.joystick)
         self.user = PersonUser(hand)
-        self.episode = Episode(base, options.policy, options.planner, user=self.user)
+        self.episode = Episode(base, options.policy, options.planner, user=self.user, goal_model=goal_model)
         self.bounds = world_bounds(base)
         self.trial = 0
         self.recorder: Recorder | None = None
@@ -291,6 +306,8 @@ class DriveSession:
                 "impairment": self.impairment,
                 "timeout": self.world.sim.timeout,
             }
+            if self.options.profile is not None:
+                meta["profile"] = str(self.options.profile)
             self.recorder = Recorder(path, ep.cfg, meta)
             self.recordings.append(self.recorder.path.with_suffix(".mcap"))
         ep.recorder = self.recorder
@@ -538,7 +555,9 @@ def resimulate(rec: Recording, data_dir: Path | None = None, tolerance: float = 
     if "timeout" in rec.meta:
         world = world.with_trial_length(float(rec.meta["timeout"]))
     policy = str(rec.meta.get("policy", rec.config.sharing.policy))
-    ep = Episode(world, policy, rec.meta.get("planner"), user=user)
+    profile = rec.meta.get("profile")
+    world, goal_model, _ = _with_profile(world, None if profile is None else Path(str(profile)))
+    ep = Episode(world, policy, rec.meta.get("planner"), user=user, goal_model=goal_model)
     ep.reset(int(rec.meta["seed"]))
     switches = [a for a in _switch_actions(rec) if a.kind == "policy"]
     done = 0
