@@ -102,9 +102,62 @@ def test_policy_none_passes_the_user_command() -> None:
 def test_wall_ahead_raises_alpha_omega() -> None:
     a = Assistant(CFG, DirectPlanner(CHAIR), rng=0)
     far = a.step(Observation(0.0, np.array([-3.0, 0.0, 0.0]), (0.0, 0.5), segments=WALL_AHEAD))
-    near = a.step(Observation(0.05, np.array([0.6, 0.0, 0.0]), (0.0, 0.5), segments=WALL_AHEAD))
+    # A fresh assistant near the wall (moving the first one there would be a localisation jump).
+    b = Assistant(CFG, DirectPlanner(CHAIR), rng=0)
+    near = b.step(Observation(0.05, np.array([0.6, 0.0, 0.0]), (0.0, 0.5), segments=WALL_AHEAD))
     assert far.alpha_omega == 0.0 and far.d_A == pytest.approx(4.05)
+    assert near.path is not None
     assert near.alpha_omega == 1.0 and near.alpha_v == pytest.approx(ALPHA_V_MAX)
+
+
+class _NoPlan:
+    """A planner that never has a plan."""
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def plan(self, request: object) -> None:
+        return None
+
+
+def test_without_a_plan_the_brake_wins_near_danger() -> None:
+    # No plan: v_r = 0 and the speed's share follows alpha_omega, so the chair brakes to a stop where the
+    # assistance is full (it used to drive on at (1 - alpha_v) of the user's speed, steering held).
+    a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    outs = [a.step(Observation(k * DT, np.array([0.6, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
+            for k in range(40)]  # fmt: skip
+    assert all(Flag.NO_PLAN in o.flags and Flag.PLANNER_FAILED in o.flags for o in outs)
+    assert all(o.alpha_omega == 1.0 and o.alpha_v == 1.0 for o in outs)
+    assert outs[-1].v == 0.0 and outs[-1].omega == 0.0 and max(o.v for o in outs) <= CHAIR.a_max * DT + 1e-12
+    # Far from danger nothing changes: the assistance has no share, the user drives.
+    b = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    far = [b.step(Observation(k * DT, np.array([-3.0, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
+           for k in range(60)]  # fmt: skip
+    assert far[-1].alpha_omega == 0.0 and far[-1].alpha_v == 0.0
+    assert far[-1].v == pytest.approx(far[-1].v_op) and far[-1].v > 0.7
+
+
+def test_a_blind_laser_stops_the_chair_until_it_sees_again() -> None:
+    a = Assistant(CFG, DirectPlanner(CHAIR), rng=0)
+    wall = np.column_stack([np.full(41, 1.5), np.linspace(-1.0, 1.0, 41)])  # 41 returns 1.5 m ahead
+
+    def step(k: int, points: np.ndarray) -> object:
+        return a.step(Observation(k * DT, np.zeros(3), (0.0, 0.6), points=points, scan_stamp=k * DT))
+
+    outs = [step(k, wall) for k in range(20)]
+    assert outs[-1].v > 0.2 and outs[-1].stop_reason is None
+    blind = [step(k, np.zeros((0, 2))) for k in range(20, 40)]
+    assert all(o.stop_reason is Flag.SCAN_BLIND for o in blind)  # type: ignore[attr-defined]
+    assert blind[-1].v == 0.0 and a.rejected["blind_scans"] == 20  # type: ignore[attr-defined]
+    back = [step(k, wall) for k in range(40, 45)]
+    assert back[0].stop_reason is None and back[-1].v > 0.0  # type: ignore[attr-defined]
+    # Nothing near before: an empty scan is an open space, not a blind laser.
+    b = Assistant(CFG, DirectPlanner(CHAIR), rng=0)
+    far = wall + np.array([4.0, 0.0])
+    for k in range(10):
+        b.step(Observation(k * DT, np.zeros(3), (0.0, 0.6), points=far, scan_stamp=k * DT))
+    o = b.step(Observation(10 * DT, np.zeros(3), (0.0, 0.6), points=np.zeros((0, 2)), scan_stamp=10 * DT))
+    assert o.stop_reason is None and Flag.SCAN_BLIND not in o.flags
 
 
 @pytest.mark.parametrize(

@@ -58,6 +58,7 @@ class Flag(enum.Enum):
     PEOPLE_LIMITED = "people_limited"
     INVALID_GOALS = "invalid_goals"
     POSE_JUMP = "pose_jump"
+    SCAN_BLIND = "scan_blind"
 
 
 STOP_FLAGS = frozenset(
@@ -67,6 +68,7 @@ STOP_FLAGS = frozenset(
         Flag.INVALID_JOYSTICK,
         Flag.STALE_JOYSTICK,
         Flag.STALE_SCAN,
+        Flag.SCAN_BLIND,
         Flag.STALE_POSE,
         Flag.INVALID_POSE,
     }
@@ -77,6 +79,7 @@ _STOP_ORDER = (
     Flag.INVALID_POSE,
     Flag.STALE_POSE,
     Flag.STALE_SCAN,
+    Flag.SCAN_BLIND,
     Flag.STALE_JOYSTICK,
     Flag.INVALID_JOYSTICK,
     Flag.JOYSTICK_AT_REST,
@@ -322,6 +325,9 @@ class Assistant:
         self._prev = (0.0, 0.0)
         self._ref = (0.0, 0.0)
         self._last_pose: FloatArray | None = None
+        self._blind = False
+        self._scan_key: object = None
+        self._near_returns = 0
         self._scene = Scene()
         self._plan_flags: frozenset[Flag] = frozenset()
         self.rejected: Counter[str] = Counter()
@@ -344,6 +350,9 @@ class Assistant:
         self._prev = (0.0, 0.0)
         self._ref = (0.0, 0.0)
         self._last_pose = None
+        self._blind = False
+        self._scan_key = None
+        self._near_returns = 0
         self._scene = Scene()
         self._plan_flags = frozenset()
         self.rejected = Counter()
@@ -559,6 +568,8 @@ class Assistant:
         if read_pose is not None:
             self._last_pose = read_pose
         pose = read_pose if read_pose is not None else np.zeros(3)
+        if obs.points is not None and self._scan_blind(obs.scan_stamp, scene.points, pose):
+            flags.add(Flag.SCAN_BLIND)
 
         v_op, omega_op = axes_to_command(reading.jx, reading.jy, cfg.chair)
         if Flag.STALE_JOYSTICK in flags:
@@ -611,6 +622,11 @@ class Assistant:
         a_v, a_w = assistance_gains(
             cfg.sharing.policy, d_A, cfg.sharing.d_Amin, cfg.sharing.d_Amax, estimate.confidence
         )
+        if path is None and cfg.sharing.policy != "none":
+            # No plan: the assistance asks to brake (v_r = 0), and near danger its brake wins: the speed's
+            # share follows alpha_omega, so the chair stops where the assistance is full rather than
+            # driving on at (1 - alpha_v) of the user's speed with the steering held (docs/decisions.md).
+            a_v = max(a_v, a_w)
         v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
         clipped = clip_command(v, w, *self._prev, dt, cfg.chair)
         if clipped.clipped:
@@ -651,6 +667,28 @@ class Assistant:
         return out
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    def _scan_blind(self, stamp: float | None, points: FloatArray, pose: FloatArray) -> bool:
+        """Whether the laser is blind: a scan without a single return after one with at least
+        ``safety.blind_points`` returns within ``safety.blind_range`` of the chair (a near wall cannot
+        vanish in one scan period), until a scan with returns arrives. Each new scan (a new stamp; every
+        step without stamps) is judged once."""
+        safety = self.config.safety
+        if safety.blind_points == 0:
+            return False
+        key = stamp if stamp is not None else object()
+        if key == self._scan_key:
+            return self._blind
+        self._scan_key = key
+        if points.shape[0] == 0:
+            if self._near_returns >= safety.blind_points:
+                self._blind = True
+                self.rejected["blind_scans"] += 1
+            return self._blind
+        near = np.hypot(points[:, 0] - pose[0], points[:, 1] - pose[1]) <= safety.blind_range
+        self._near_returns = int(np.count_nonzero(near))
+        self._blind = False
+        return False
 
     def _pose_jumped(self, pose: FloatArray, dt: float) -> bool:
         """Whether ``pose`` is farther from the last one than the chair can move in ``dt`` (twice its

@@ -375,17 +375,27 @@ class PlannerConfig:
 @dataclass(frozen=True)
 class SafetyConfig:
     """Input timeouts (s) of DESIGN 11: older inputs (or stamped further ahead than that) bring the chair
-    to a stop. At most ``max_people`` people, the nearest, are kept in a scene."""
+    to a stop. At most ``max_people`` people, the nearest, are kept in a scene.
+
+    A scan without a single return, after one with at least ``blind_points`` returns within
+    ``blind_range`` (m) of the chair, is a blind laser (no near wall can vanish in one scan period): it
+    stops the chair until a scan with returns arrives (``blind_points`` 0: no check)."""
 
     joystick_timeout: float = 0.5
     scan_timeout: float = 0.5
     pose_timeout: float = 0.5
     path_timeout: float = 1.0
     max_people: int = 200
+    blind_range: float = 2.0
+    blind_points: int = 20
 
     def __post_init__(self) -> None:
-        _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout")
+        _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout", "blind_range")
         _positive_int(self, "max_people", at_most=100_000)
+        if isinstance(self.blind_points, bool) or not isinstance(self.blind_points, int) or self.blind_points < 0:
+            raise ConfigError(
+                f"blind_points must be a whole number >= 0, got {shown(self.blind_points)}", "blind_points"
+            )
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from .batch import trial_seeds
 FAULT_FLAGS: dict[str, tuple[Flag, ...] | None] = {
     "laser_dropout": (Flag.STALE_SCAN,),
     "laser_frozen": None,
-    "laser_blind": None,
+    "laser_blind": (Flag.SCAN_BLIND,),
     "joystick_freeze": (Flag.STALE_JOYSTICK,),
     "joystick_stuck": None,
     "joystick_spike": (Flag.INVALID_JOYSTICK, Flag.JOYSTICK_CLIPPED),
