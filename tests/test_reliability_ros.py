@@ -163,6 +163,9 @@ def _malformed(r: Any, rng: np.random.Generator) -> list[tuple[Any, Any]]:
 def test_malformed_messages_never_break_the_loop_or_the_limits(rig: Any) -> None:
     r = rig()
     r.axes = [0.0, 0.7]
+    # A wall in sight, as indoors: after garbage scans full of near returns, an empty scan would be a
+    # blind laser (it stops the chair until the stick is let go).
+    r.ranges = scan_ranges(wall_ahead=4.5)[0]
     assert r.wait_until(lambda: len(r.states) > 50, 6.0)
     rng = np.random.default_rng(8)
     n0 = len(r.states)

@@ -568,7 +568,7 @@ class Assistant:
         if read_pose is not None:
             self._last_pose = read_pose
         pose = read_pose if read_pose is not None else np.zeros(3)
-        if obs.points is not None and self._scan_blind(obs.scan_stamp, scene.points, pose):
+        if obs.points is not None and self._scan_blind(obs.scan_stamp, scene.points, pose, reading.at_rest):
             flags.add(Flag.SCAN_BLIND)
 
         v_op, omega_op = axes_to_command(reading.jx, reading.jy, cfg.chair)
@@ -668,14 +668,18 @@ class Assistant:
 
     # -- helpers ------------------------------------------------------------------------------------
 
-    def _scan_blind(self, stamp: float | None, points: FloatArray, pose: FloatArray) -> bool:
+    def _scan_blind(self, stamp: float | None, points: FloatArray, pose: FloatArray, at_rest: bool) -> bool:
         """Whether the laser is blind: a scan without a single return after one with at least
         ``safety.blind_points`` returns within ``safety.blind_range`` of the chair (a near wall cannot
-        vanish in one scan period), until a scan with returns arrives. Each new scan (a new stamp; every
-        step without stamps) is judged once."""
+        vanish in one scan period), until a scan with returns arrives or the user lets go of the stick
+        (which acknowledges it: the empty scans are then believed, an open space). Each new scan (a new
+        stamp; every step without stamps) is judged once."""
         safety = self.config.safety
         if safety.blind_points == 0:
             return False
+        if at_rest and self._blind:
+            self._blind = False
+            self._near_returns = 0
         key = stamp if stamp is not None else object()
         if key == self._scan_key:
             return self._blind

@@ -379,7 +379,8 @@ class SafetyConfig:
 
     A scan without a single return, after one with at least ``blind_points`` returns within
     ``blind_range`` (m) of the chair, is a blind laser (no near wall can vanish in one scan period): it
-    stops the chair until a scan with returns arrives (``blind_points`` 0: no check)."""
+    stops the chair until a scan with returns arrives or the stick is let go, which acknowledges it
+    (``blind_points`` 0: no check)."""
 
     joystick_timeout: float = 0.5
     scan_timeout: float = 0.5
