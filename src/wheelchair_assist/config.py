@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
@@ -23,6 +24,20 @@ import yaml
 from .geometry import Footprint
 
 T = TypeVar("T")
+
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = 60
+_REPR.maxother = 60
+_REPR.maxlevel = 3
+_REPR.maxlist = 4
+_REPR.maxdict = 4
+
+
+def shown(value: object) -> str:
+    """A short ``repr`` of a value read from a file, for messages: bounded in length and depth, so that a
+    huge or alias-expanded YAML value cannot make an error message cost seconds or megabytes."""
+    return _REPR.repr(value)
 
 
 class ConfigError(ValueError):
@@ -72,11 +87,14 @@ def _choice(obj: object, name: str, allowed: tuple[str, ...]) -> None:
         raise ConfigError(f"{name} must be one of {', '.join(allowed)}; got {value!r}{extra}", name)
 
 
-def _positive_int(obj: object, *names: str) -> None:
+def _positive_int(obj: object, *names: str, at_most: int | None = None) -> None:
     for name in names:
         value = getattr(obj, name)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ConfigError(f"{name} must be a whole number >= 1, got {value!r}", name)
+        # Counts size arrays: an absurd one would exhaust the memory when used, far from the file.
+        if at_most is not None and value > at_most:
+            raise ConfigError(f"{name} must be at most {at_most}, got {value!r}", name)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -142,7 +160,7 @@ class SocialConfig:
     def __post_init__(self) -> None:
         _positive(self, "sigma_front", "sigma_rear", "sigma_side", "stride")
         _unit_interval(self, "tau_s", open_low=True, open_high=True)
-        _positive_int(self, "contour_points")
+        _positive_int(self, "contour_points", at_most=10_000)
         if self.contour_points < 8:
             raise ConfigError(f"contour_points must be >= 8, got {self.contour_points}", "contour_points")
 
@@ -191,7 +209,7 @@ class IntentionConfig:
 
     def __post_init__(self) -> None:
         _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max", "reject_angle")
-        _positive_int(self, "goal_tries")
+        _positive_int(self, "goal_tries", at_most=10_000)
         if self.r_min >= self.r_max:
             raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")
         if self.phi_r > math.pi:
@@ -332,7 +350,8 @@ class PlannerConfig:
             "social_margin",
             "obstacle_margin",
         )
-        _positive_int(self, "depth", "n_v", "n_omega", "node_budget", "max_nodes", "keep_nodes", "batch")
+        _positive_int(self, "n_v", "n_omega", at_most=101)
+        _positive_int(self, "depth", "node_budget", "max_nodes", "keep_nodes", "batch", at_most=1_000_000)
         if isinstance(self.connect_steps, bool) or not isinstance(self.connect_steps, int) or self.connect_steps < 0:
             raise ConfigError(f"connect_steps must be a whole number >= 0, got {self.connect_steps!r}", "connect_steps")
         _unit_interval(self, "goal_bias")
@@ -341,6 +360,12 @@ class PlannerConfig:
             _positive(self, "time_cap_s")
         if _finite(self, "v_min") > 0.0:
             raise ConfigError(f"v_min must be <= 0, got {self.v_min}", "v_min")
+        if (self.grid_size / self.grid_resolution) ** 2 > 1.0e8:
+            raise ConfigError(
+                f"grid_resolution ({self.grid_resolution:g} m) with grid_size ({self.grid_size:g} m) gives "
+                f"{(self.grid_size / self.grid_resolution) ** 2:.3g} cells, at most 1e8",
+                "grid_resolution",
+            )
         if self.n_omega >= 2 and self.n_omega % 2 == 0:
             raise ConfigError(
                 f"n_omega must be odd so that the control grid holds omega = 0, got {self.n_omega}", "n_omega"
@@ -349,15 +374,29 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    """Input timeouts (s) of DESIGN 11: older inputs bring the chair to a stop."""
+    """Input timeouts (s) of DESIGN 11: older inputs (or stamped further ahead than that) bring the chair
+    to a stop. At most ``max_people`` people, the nearest, are kept in a scene.
+
+    A scan without a single return, after one with at least ``blind_points`` returns within
+    ``blind_range`` (m) of the chair, is a blind laser (no near wall can vanish in one scan period): it
+    stops the chair until a scan with returns arrives or the stick is let go, which acknowledges it
+    (``blind_points`` 0: no check)."""
 
     joystick_timeout: float = 0.5
     scan_timeout: float = 0.5
     pose_timeout: float = 0.5
     path_timeout: float = 1.0
+    max_people: int = 200
+    blind_range: float = 2.0
+    blind_points: int = 20
 
     def __post_init__(self) -> None:
-        _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout")
+        _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout", "blind_range")
+        _positive_int(self, "max_people", at_most=100_000)
+        if isinstance(self.blind_points, bool) or not isinstance(self.blind_points, int) or self.blind_points < 0:
+            raise ConfigError(
+                f"blind_points must be a whole number >= 0, got {shown(self.blind_points)}", "blind_points"
+            )
 
 
 @dataclass(frozen=True)
@@ -421,17 +460,19 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
                 return _convert(value, arg, key)
             except ConfigError as exc:
                 errors.append(exc)
-        raise ConfigError(f"expected {_type_name(tp)}, got {value!r}", key)
+        raise ConfigError(f"expected {_type_name(tp)}, got {shown(value)}", key)
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:
-            hint = difflib.get_close_matches(str(value), [str(a) for a in allowed], n=1)
+            hint = difflib.get_close_matches(
+                value if isinstance(value, str) else shown(value), [str(a) for a in allowed], n=1
+            )
             extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise ConfigError(f"expected one of {', '.join(map(repr, allowed))}, got {value!r}{extra}", key)
+            raise ConfigError(f"expected one of {', '.join(map(repr, allowed))}, got {shown(value)}{extra}", key)
         return value
     if origin is tuple:
         if not isinstance(value, list | tuple):
-            raise ConfigError(f"expected a list, got {value!r}", key)
+            raise ConfigError(f"expected a list, got {shown(value)}", key)
         args = get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
@@ -444,21 +485,21 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
         return _from_mapping(tp, value, key)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"expected a number, got {value!r}", key)
+            raise ConfigError(f"expected a number, got {shown(value)}", key)
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
                 return int(value)
-            raise ConfigError(f"expected a whole number, got {value!r}", key)
+            raise ConfigError(f"expected a whole number, got {shown(value)}", key)
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"expected true or false, got {value!r}", key)
+            raise ConfigError(f"expected true or false, got {shown(value)}", key)
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"expected a string, got {value!r}", key)
+            raise ConfigError(f"expected a string, got {shown(value)}", key)
         return value
     if tp is Any:
         return value
@@ -481,7 +522,7 @@ def _from_mapping(cls: type[T], data: Any, where: str) -> T:
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
         if not isinstance(key, str) or key not in fields:
-            raise unknown_key_error(str(key), list(fields), where)
+            raise unknown_key_error(key if isinstance(key, str) else shown(key), list(fields), where)
         kwargs[key] = _convert(value, hints[key], f"{where}.{key}" if where else key)
     try:
         return cls(**kwargs)
@@ -564,6 +605,7 @@ __all__ = [
     "from_mapping",
     "load_config",
     "read_yaml",
+    "shown",
     "to_mapping",
     "unknown_key_error",
 ]
