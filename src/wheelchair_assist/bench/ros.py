@@ -6,8 +6,9 @@ feeds it odometry (50 Hz), a 683-beam scan of a 2.4 m corridor (10 Hz) and ten p
 among them: the planner loop is busy), then sends joystick messages one at a time and times each until
 the command it causes arrives. The node runs a control step on each joystick message, so each reply is
 the answer to that message; the node's watchdog timer only runs when no joystick message came for a
-control period, which pacing the messages every few milliseconds prevents (the report counts its steps
-during the run to show it). Sensor messages are sent between measurements, never during one.
+control period, which pacing the messages every 12 ms (83 Hz, within the node's joystick step rate)
+prevents (the report counts its steps during the run to show it). Sensor messages are sent between
+measurements, never during one.
 
 The reference is the paper's figure (15 ms from teleoperation to command, C++ and ViSP on an i7 laptop,
 Narayanan et al. 2016): ``ratio = peer_latency_ms / ours_p99_ms``.
@@ -215,7 +216,7 @@ def run(
     messages: int = 1000,
     quick: bool = False,
     people: int = 10,
-    gap_s: float = 0.008,
+    gap_s: float = 0.012,
     node_params: dict[str, Any] | None = None,
     floor: bool = True,
 ) -> dict[str, Any]:

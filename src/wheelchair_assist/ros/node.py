@@ -170,6 +170,12 @@ class _PlannerProcess:
         self._conn.close()
 
 
+#: Joystick messages run a control step at once up to this many times the control rate on average, in
+#: bursts of at most JOY_STEP_BURST (a token bucket): a joystick at up to 90 Hz (with the default 50 Hz
+#: loop) always gets its step at once, a flood at 10x the rate runs the loop at under 2x.
+JOY_STEP_RATE = 1.8
+JOY_STEP_BURST = 5
+
 _STAMP_PROBLEMS = {"out_of_order": "older than the previous one", "future_stamp": "ahead of the node's clock"}
 
 
@@ -261,6 +267,10 @@ class AssistNode:
         self._scene_key: tuple[object, object] | None = None
         self._scene: Scene | None = None
         self._last_step_t = -math.inf
+        # Joystick-triggered steps: a token bucket of JOY_STEP_BURST steps refilled at JOY_STEP_RATE x the
+        # control rate (see _on_joy).
+        self._joy_tokens = float(JOY_STEP_BURST)
+        self._joy_tokens_t = -math.inf
         self._last_out: AssistOutput | None = None
         self._stop_reason = ""
         self._stop = threading.Event()
@@ -377,10 +387,17 @@ class AssistNode:
             # Passed on: the core reads a non-finite stick as at rest (a stop) and reports it.
             st.reject("joy_values", f"joy axes ({jx}, {jy}) are not finite")
         self._inputs = dataclasses.replace(self._inputs, joystick=(jx, jy), joystick_t=now)
-        # A joystick message runs a step at once (the lowest latency), but not within half a period of the
-        # last step: a flood of messages (10x the rate) would otherwise run the loop at the flood's rate.
-        if self.ncfg.control_on_joy and now - self._last_step_t >= 0.5 * self._period:
-            self._control_step(now, "joy")
+        # A joystick message runs a step at once (the lowest latency) while the token bucket allows: up to
+        # JOY_STEP_RATE x the control rate on average. A flood of messages (10x the rate) would otherwise run
+        # the loop at the flood's rate; the messages beyond it wait for the control timer.
+        if self.ncfg.control_on_joy:
+            rate = JOY_STEP_RATE / self._period
+            elapsed = now - self._joy_tokens_t if math.isfinite(self._joy_tokens_t) else math.inf
+            self._joy_tokens = min(float(JOY_STEP_BURST), self._joy_tokens + max(0.0, elapsed) * rate)
+            self._joy_tokens_t = now
+            if self._joy_tokens >= 1.0:
+                self._joy_tokens -= 1.0
+                self._control_step(now, "joy")
 
     def _on_scan(self, msg: Any) -> None:
         now = self._now()
