@@ -120,16 +120,32 @@ class _NoPlan:
         return None
 
 
-def test_without_a_plan_the_brake_wins_near_danger() -> None:
-    # No plan: v_r = 0 and the speed's share follows alpha_omega, so the chair brakes to a stop where the
-    # assistance is full (it used to drive on at (1 - alpha_v) of the user's speed, steering held).
+def _closed_loop(a: Assistant, pose: np.ndarray, stick: tuple[float, float], steps: int, k0: int = 0) -> list:
+    """Drive ``a`` against WALL_AHEAD, moving the pose by each command (exact arcs)."""
+    outs = []
+    for k in range(k0, k0 + steps):
+        out = a.step(Observation(k * DT, pose.copy(), stick, segments=WALL_AHEAD))
+        pose[:] = integrate_arc(pose, out.v, out.omega, DT)
+        outs.append(out)
+    return outs
+
+
+def test_without_a_plan_the_user_steers_and_the_speed_is_guarded() -> None:
+    # No plan: the assistance cannot steer, so the user steers, and the speed is at most the one from
+    # which the chair stops `stop_margin` short of the first danger on the user's own path.
     a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
-    outs = [a.step(Observation(k * DT, np.array([0.6, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
-            for k in range(40)]  # fmt: skip
+    pose = np.array([-1.0, 0.0, 0.0])
+    outs = _closed_loop(a, pose, (0.0, 1.0), 120)
     assert all(Flag.NO_PLAN in o.flags and Flag.PLANNER_FAILED in o.flags for o in outs)
-    assert all(o.alpha_omega == 1.0 and o.alpha_v == 1.0 for o in outs)
-    assert outs[-1].v == 0.0 and outs[-1].omega == 0.0 and max(o.v for o in outs) <= CHAIR.a_max * DT + 1e-12
-    # Far from danger nothing changes: the assistance has no share, the user drives.
+    assert all(o.alpha_omega == 0.0 for o in outs)
+    gap = 1.5 - pose[0] - CHAIR.footprint.bounding_radius
+    assert outs[-1].v == 0.0 and 0.5 * CFG.safety.stop_margin <= gap <= CFG.safety.stop_margin + 0.02
+    assert max(o.v for o in outs) > 0.8  # far from the wall the user had the speed
+    # Stopped at the wall, the user turns away: the turn is the user's, and the speed comes back.
+    turn = _closed_loop(a, pose, (-0.7, 0.7), 60, k0=120)
+    assert turn[0].omega > 0.0 and turn[-1].v > 0.2 and abs(pose[2]) > 0.5
+    assert 1.5 - pose[0] >= CHAIR.footprint.bounding_radius  # never touched
+    # Far from danger nothing is taken.
     b = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
     far = [b.step(Observation(k * DT, np.array([-3.0, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
            for k in range(60)]  # fmt: skip

@@ -24,7 +24,7 @@ import numpy as np
 
 from .config import AssistantConfig, ConfigError
 from .control import KanayamaTracker, axes_to_command, joystick_direction, read_axes
-from .danger import danger_distance_from_config, free_goals
+from .danger import danger_distance, danger_distance_from_config, free_goals
 from .geometry import BoolArray, FloatArray, TimedPath
 from .intention import GoalModel, IntentionEstimate, IntentionEstimator
 from .planning import Planner, PlanRequest, PlanResult, PlanStatus, Scene
@@ -623,10 +623,11 @@ class Assistant:
             cfg.sharing.policy, d_A, cfg.sharing.d_Amin, cfg.sharing.d_Amax, estimate.confidence
         )
         if path is None and cfg.sharing.policy != "none":
-            # No plan: the assistance asks to brake (v_r = 0), and near danger its brake wins: the speed's
-            # share follows alpha_omega, so the chair stops where the assistance is full rather than
-            # driving on at (1 - alpha_v) of the user's speed with the steering held (docs/decisions.md).
-            a_v = max(a_v, a_w)
+            # No plan: the assistance cannot steer, so it guards the speed (docs/decisions.md). The user
+            # steers; the speed is at most the one from which the chair stops short of the first danger on
+            # the user's own path. Blending v_r = 0 with the same A held the steering at alpha_omega = 1
+            # while the chair drove on at (1 - alpha_v) of the user's speed.
+            a_v, a_w = self._guarded_share(pose, v_op, omega_op, scene), 0.0
         v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
         clipped = clip_command(v, w, *self._prev, dt, cfg.chair)
         if clipped.clipped:
@@ -667,6 +668,33 @@ class Assistant:
         return out
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    def _guarded_share(self, pose: FloatArray, v_op: float, omega_op: float, scene: Scene) -> float:
+        """The share of the speed taken without a plan: ``1 - v_safe / |v_op|`` when the user asks for more
+        than ``v_safe``, the speed from which the chair (one control period later, braking at
+        ``a_brake``) stops ``stop_margin`` short of the first danger on the user's own command
+        (``user_path``); else 0."""
+        if v_op == 0.0:
+            return 0.0
+        chair, safety = self.config.chair, self.config.safety
+        horizon = max(chair.v_max, -chair.v_min) ** 2 / (2.0 * chair.a_brake) + safety.stop_margin + 0.1
+        free = danger_distance(
+            pose,
+            chair.footprint,
+            points=scene.points,
+            segments=scene.segments,
+            contours=scene.social.contour_array,
+            mode="user_path",
+            command=(v_op, omega_op),
+            horizon=horizon,
+            step=self.config.danger.user_path_step,
+        )
+        # Room to stop in: the free arc less the margin and the search's resolution; one control period
+        # is driven before the next command (v dt + v^2 / (2 a_brake) <= room).
+        room = max(0.0, free - safety.stop_margin - self.config.danger.user_path_step)
+        a_dt = chair.a_brake / self.config.control_rate_hz
+        v_safe = math.sqrt(a_dt * a_dt + 2.0 * chair.a_brake * room) - a_dt
+        return 0.0 if abs(v_op) <= v_safe else 1.0 - v_safe / abs(v_op)
 
     def _scan_blind(self, stamp: float | None, points: FloatArray, pose: FloatArray, at_rest: bool) -> bool:
         """Whether the laser is blind: a scan without a single return after one with at least

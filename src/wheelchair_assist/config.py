@@ -380,7 +380,10 @@ class SafetyConfig:
     A scan without a single return, after one with at least ``blind_points`` returns within
     ``blind_range`` (m) of the chair, is a blind laser (no near wall can vanish in one scan period): it
     stops the chair until a scan with returns arrives or the stick is let go, which acknowledges it
-    (``blind_points`` 0: no check)."""
+    (``blind_points`` 0: no check).
+
+    Without a plan the user steers and the speed is guarded: at most the speed from which the chair
+    stops (at ``a_brake``) ``stop_margin`` (m) short of the first danger on the user's own path."""
 
     joystick_timeout: float = 0.5
     scan_timeout: float = 0.5
@@ -389,9 +392,14 @@ class SafetyConfig:
     max_people: int = 200
     blind_range: float = 2.0
     blind_points: int = 20
+    stop_margin: float = 0.1
 
     def __post_init__(self) -> None:
         _positive(self, "joystick_timeout", "scan_timeout", "pose_timeout", "path_timeout", "blind_range")
+        if not (
+            isinstance(self.stop_margin, int | float) and math.isfinite(self.stop_margin) and self.stop_margin >= 0
+        ):
+            raise ConfigError(f"stop_margin must be >= 0 (m), got {shown(self.stop_margin)}", "stop_margin")
         _positive_int(self, "max_people", at_most=100_000)
         if isinstance(self.blind_points, bool) or not isinstance(self.blind_points, int) or self.blind_points < 0:
             raise ConfigError(
