@@ -153,34 +153,6 @@ def test_without_a_plan_the_user_steers_and_the_speed_is_guarded() -> None:
     assert far[-1].v == pytest.approx(far[-1].v_op) and far[-1].v > 0.7
 
 
-class _NoPath:
-    """A planner that works but finds no path."""
-
-    def reset(self, seed: int | None = None) -> None:
-        pass
-
-    def plan(self, request: object) -> PlanResult:
-        return PlanResult(None, PlanStatus.FAILED)
-
-
-def test_a_planner_that_finds_no_path_keeps_design_11() -> None:
-    # Not a fault: v_r = 0 blended with the same A (DESIGN 11), the steering's share from d_A.
-    a = Assistant(CFG, _NoPath(), rng=0)  # type: ignore[arg-type]
-    out = a.step(Observation(0.0, np.array([0.6, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
-    assert Flag.NO_PLAN in out.flags and Flag.PLANNER_FAILED in out.flags
-    assert out.alpha_omega == 1.0 and out.alpha_v == pytest.approx(ALPHA_V_MAX)
-    state = a.plan_state()
-    assert state.fault is False
-    b = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
-    b.step(Observation(0.0, np.array([0.6, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
-    assert b.plan_state().fault is True
-    # The fault travels with the plan state to a control-only assistant (the ROS node's fast loop).
-    c = Assistant(CFG, None, rng=0)
-    c.use_plan(b.plan_state())
-    out = c.control(Observation(0.0, np.array([0.6, 0.0, 0.0]), (0.0, 0.8), segments=WALL_AHEAD))
-    assert out.alpha_omega == 0.0
-
-
 def test_a_blind_laser_stops_the_chair_until_it_sees_again() -> None:
     a = Assistant(CFG, DirectPlanner(CHAIR), rng=0)
     wall = np.column_stack([np.full(41, 1.5), np.linspace(-1.0, 1.0, 41)])  # 41 returns 1.5 m ahead

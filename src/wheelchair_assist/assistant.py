@@ -189,14 +189,12 @@ def _read_stick(joystick: object) -> tuple[float, float]:
 
 @dataclass(frozen=True, eq=False)
 class PlanState:
-    """What the slow loop hands to the fast one: the path to track, the short-term goal estimate, the
-    plan's flags and whether the planner is at fault (it raised or answered nonsense; see
-    :meth:`Assistant.control`) (:meth:`Assistant.plan_state`, :meth:`Assistant.use_plan`)."""
+    """What the slow loop hands to the fast one: the path to track, the short-term goal estimate and the
+    plan's flags (:meth:`Assistant.plan_state`, :meth:`Assistant.use_plan`)."""
 
     path: TimedPath | None
     intention: IntentionEstimate
     flags: frozenset[Flag]
-    fault: bool = False
 
 
 def _valid_points(points: FloatArray | None, width: int) -> tuple[FloatArray, int]:
@@ -332,7 +330,6 @@ class Assistant:
         self._near_returns = 0
         self._scene = Scene()
         self._plan_flags: frozenset[Flag] = frozenset()
-        self._planner_fault = False
         self.rejected: Counter[str] = Counter()
         self.last_planner_error = ""
 
@@ -358,7 +355,6 @@ class Assistant:
         self._near_returns = 0
         self._scene = Scene()
         self._plan_flags = frozenset()
-        self._planner_fault = False
         self.rejected = Counter()
 
     @property
@@ -367,7 +363,7 @@ class Assistant:
 
     def plan_state(self) -> PlanState:
         """The result of the last :meth:`plan`, as :meth:`control` uses it."""
-        return PlanState(self._path, self.intention.last, self._plan_flags, self._planner_fault)
+        return PlanState(self._path, self.intention.last, self._plan_flags)
 
     def use_plan(self, state: PlanState) -> None:
         """Track a plan made by another assistant with the same configuration, for instance one whose
@@ -375,7 +371,6 @@ class Assistant:
         planner. :meth:`control` then behaves as if this assistant had made that plan."""
         self._path = state.path
         self._plan_flags = state.flags
-        self._planner_fault = state.fault
         self.intention.adopt(state.intention)
 
     @property
@@ -488,11 +483,9 @@ class Assistant:
                 self.rejected["planner_errors"] += 1
                 self.last_planner_error = repr(answer) if isinstance(answer, Exception) else f"bad result {answer!r}"
                 result = None
-                self._planner_fault = True
             else:
                 assert isinstance(answer, PlanResult)
                 result = answer
-                self._planner_fault = False
             if result is not None and result.path is not None and result.status is not PlanStatus.FAILED:
                 self._path = result.path
                 self._path_stamp = t
@@ -629,13 +622,11 @@ class Assistant:
         a_v, a_w = assistance_gains(
             cfg.sharing.policy, d_A, cfg.sharing.d_Amin, cfg.sharing.d_Amax, estimate.confidence
         )
-        if path is None and self._planner_fault and cfg.sharing.policy != "none":
-            # The planner at fault (it raised, answered nothing or nonsense) and no plan left: the
-            # assistance cannot steer, so it guards the speed (docs/decisions.md). The user steers; the
-            # speed is at most the one from which the chair stops short of the first danger on the user's
-            # own path. Blending v_r = 0 with the same A (DESIGN 11, kept for a planner that answers "no
-            # path") held the steering at alpha_omega = 1 while the chair drove on at (1 - alpha_v) of the
-            # user's speed.
+        if path is None and cfg.sharing.policy != "none":
+            # No plan: the assistance cannot steer, so it guards the speed (docs/decisions.md). The user
+            # steers; the speed is at most the one from which the chair stops short of the first danger on
+            # the user's own path. Blending v_r = 0 with the same A held the steering at alpha_omega = 1
+            # while the chair drove on at (1 - alpha_v) of the user's speed.
             a_v, a_w = self._guarded_share(pose, v_op, omega_op, scene), 0.0
         v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
         clipped = clip_command(v, w, *self._prev, dt, cfg.chair)
