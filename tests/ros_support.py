@@ -7,6 +7,7 @@ each test its own namespace, so parallel runs on one machine do not hear each ot
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import os
@@ -15,7 +16,7 @@ import sys
 import threading
 import time
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -247,3 +248,21 @@ class Rig:
             self.executor.shutdown()
             self.node.destroy_node()
             self.ctx.try_shutdown()
+
+
+@contextlib.contextmanager
+def rigs(domain: int) -> Iterator[Callable[..., Rig]]:
+    """A maker of :class:`Rig` s on ``domain``; every rig it made is closed at the end (a test fixture's
+    body: ``with rigs(DOMAIN) as make: yield make``)."""
+    made: list[Rig] = []
+
+    def make(params: Any = None, **kwargs: Any) -> Rig:
+        r = Rig(params, domain=domain, **kwargs)
+        made.append(r)
+        return r
+
+    try:
+        yield make
+    finally:
+        for r in made:
+            r.close()

@@ -39,7 +39,9 @@ def _check(report: FuzzReport, attempts: int) -> None:
 
 @pytest.mark.parametrize("name", ["corridor_two_way", "doorway"])
 def test_mutated_scenarios_fail_cleanly(name: str) -> None:
+    assert attempt(TARGETS["scenario"], scenario_path(name)).verdict == "ok"  # the seed file itself loads
     report = fuzz_target(TARGETS["scenario"], scenario_path(name), 30, rng=8)
+    assert not report.failures and report.attempts == 30
     _check(report, 30)
 
 
@@ -96,7 +98,10 @@ def test_mutated_data_files_fail_cleanly(shared_data: Path, tmp_path: Path) -> N
 def test_mutated_bags_fail_cleanly(shared_data: Path) -> None:
     pytest.importorskip("rosbags")
     bag = shared_data / "legs" / "leg_tracker_positive_2_extracted.bag"
-    _check(fuzz_target(TARGETS["bag"], bag, 15, rng=5), 15)
+    assert attempt(TARGETS["bag"], bag).verdict == "ok"  # the seed file itself reads
+    report = fuzz_target(TARGETS["bag"], bag, 15, rng=5)
+    assert not report.failures and report.attempts == 15
+    _check(report, 15)
 
 
 def test_mutated_recordings_fail_cleanly(tmp_path: Path) -> None:

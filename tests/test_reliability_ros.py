@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ros_support import Rig, require_ros, scan_ranges
+from ros_support import require_ros, rigs, scan_ranges
 
 require_ros()
 
@@ -26,16 +26,8 @@ DOMAIN = 100 + (zlib.crc32(__name__.encode()) + os.getpid()) % 31
 
 @pytest.fixture
 def rig() -> Iterator[Any]:
-    made: list[Rig] = []
-
-    def make(params: Any = None, **kwargs: Any) -> Rig:
-        r = Rig(params, domain=DOMAIN, **kwargs)
-        made.append(r)
-        return r
-
-    yield make
-    for r in made:
-        r.close()
+    with rigs(DOMAIN) as make:
+        yield make
 
 
 def _columns(r: Any, rows: list[np.ndarray]) -> dict[str, np.ndarray]:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ros_support import Rig, domain_id, require_ros, scan_ranges
+from ros_support import domain_id, require_ros, rigs, scan_ranges
 
 require_ros()
 
@@ -25,16 +25,8 @@ DOMAIN = domain_id(__name__)
 
 @pytest.fixture
 def rig() -> Iterator[Any]:
-    made: list[Rig] = []
-
-    def make(params: Any = None, **kwargs: Any) -> Rig:
-        r = Rig(params, domain=DOMAIN, **kwargs)
-        made.append(r)
-        return r
-
-    yield make
-    for r in made:
-        r.close()
+    with rigs(DOMAIN) as make:
+        yield make
 
 
 def _accelerations(rows_t: np.ndarray, v: np.ndarray) -> np.ndarray:

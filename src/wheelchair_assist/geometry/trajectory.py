@@ -101,18 +101,9 @@ class TimedPath:
         if hi <= lo:
             return lo
         times = np.arange(lo, hi + step * 0.5, step)
-        # The positions of :meth:`references` (the same arithmetic, without the headings): this runs at
-        # every control step.
-        tt = np.minimum(times, self.t[-1])
-        k = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, len(self) - 1)
-        tau = tt - self.t[k]
-        w = self.omega[k]
-        half = 0.5 * w * tau
-        chord = self.v[k] * tau * np.sinc(half / np.pi)
-        heading = self.theta[k] + half
-        dx = self.x[k] + chord * np.cos(heading) - xy[0]
-        dy = self.y[k] + chord * np.sin(heading) - xy[1]
-        return float(times[int(np.argmin(dx * dx + dy * dy))])
+        ref = self.references(times)
+        d2 = (ref[:, 0] - xy[0]) ** 2 + (ref[:, 1] - xy[1]) ** 2
+        return float(times[int(np.argmin(d2))])
 
     def after(self, time: float) -> TimedPath:
         """The part of the path from the sample at or before ``time`` onward."""

@@ -369,14 +369,22 @@ class AssistNode:
                 self.recording_errors += 1
                 self.last_control_error = f"recording: {exc!r}"
 
-    def _on_joy(self, msg: Any) -> None:
+    def _received(self, st: InputStats, topic: str, msgtype: str, msg: Any, what: str) -> float | None:
+        """Count and record a message; its arrival time on the node's clock, or ``None`` when its header
+        stamp is out of order or from the future (rejected and counted)."""
         now = self._now()
-        st = self.joy_stats
         st.meter.tick(now)
-        self._raw("/input/joy", "sensor_msgs/msg/Joy", msg, now)
+        self._raw(topic, msgtype, msg, now)
         problem = st.stamp_problem(stamp_seconds(msg.header), now)
         if problem is not None:
-            st.reject(problem, f"joy stamp {_STAMP_PROBLEMS[problem]}")
+            st.reject(problem, f"{what} stamp {_STAMP_PROBLEMS[problem]}")
+            return None
+        return now
+
+    def _on_joy(self, msg: Any) -> None:
+        st = self.joy_stats
+        now = self._received(st, "/input/joy", "sensor_msgs/msg/Joy", msg, "joy")
+        if now is None:
             return
         try:
             jx, jy = joy_axes(msg.axes, msg.buttons, self.ncfg.joy)
@@ -392,21 +400,17 @@ class AssistNode:
         # the loop at the flood's rate; the messages beyond it wait for the control timer.
         if self.ncfg.control_on_joy:
             rate = JOY_STEP_RATE / self._period
-            elapsed = now - self._joy_tokens_t if math.isfinite(self._joy_tokens_t) else math.inf
-            self._joy_tokens = min(float(JOY_STEP_BURST), self._joy_tokens + max(0.0, elapsed) * rate)
+            # (Before the first message the time is -inf: the bucket starts full.)
+            self._joy_tokens = min(float(JOY_STEP_BURST), self._joy_tokens + max(0.0, now - self._joy_tokens_t) * rate)
             self._joy_tokens_t = now
             if self._joy_tokens >= 1.0:
                 self._joy_tokens -= 1.0
                 self._control_step(now, "joy")
 
     def _on_scan(self, msg: Any) -> None:
-        now = self._now()
         st = self.scan_stats
-        st.meter.tick(now)
-        self._raw("/scan", "sensor_msgs/msg/LaserScan", msg, now)
-        problem = st.stamp_problem(stamp_seconds(msg.header), now)
-        if problem is not None:
-            st.reject(problem, f"scan stamp {_STAMP_PROBLEMS[problem]}")
+        now = self._received(st, "/scan", "sensor_msgs/msg/LaserScan", msg, "scan")
+        if now is None:
             return
         try:
             scan = laser_scan(msg, self._mount, stamp=now)
@@ -423,13 +427,9 @@ class AssistNode:
             self._scan_queue.append(entry)
 
     def _on_odom(self, msg: Any) -> None:
-        now = self._now()
         st = self.odom_stats
-        st.meter.tick(now)
-        self._raw("/input/odom", "nav_msgs/msg/Odometry", msg, now)
-        problem = st.stamp_problem(stamp_seconds(msg.header), now)
-        if problem is not None:
-            st.reject(problem, f"odometry stamp {_STAMP_PROBLEMS[problem]}")
+        now = self._received(st, "/input/odom", "nav_msgs/msg/Odometry", msg, "odometry")
+        if now is None:
             return
         try:
             odom = odometry(msg)
@@ -439,13 +439,9 @@ class AssistNode:
         self._inputs = dataclasses.replace(self._inputs, pose=odom.pose, velocity=odom.velocity, pose_t=now)
 
     def _on_people(self, msg: Any) -> None:
-        now = self._now()
         st = self.people_stats
-        st.meter.tick(now)
-        self._raw("/input/people", "geometry_msgs/msg/PoseArray", msg, now)
-        problem = st.stamp_problem(stamp_seconds(msg.header), now)
-        if problem is not None:
-            st.reject(problem, f"people stamp {_STAMP_PROBLEMS[problem]}")
+        now = self._received(st, "/input/people", "geometry_msgs/msg/PoseArray", msg, "people")
+        if now is None:
             return
         inp = self._inputs
         in_chair = msg.header.frame_id == self.ncfg.base_frame

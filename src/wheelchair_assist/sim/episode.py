@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..assistant import Assistant, AssistOutput, Observation
-from ..geometry import FloatArray, Footprint, point_segment_distances, points_in_polygons, segments_intersect
+from ..geometry import FloatArray, Footprint, IntArray, point_segment_distances, points_in_polygons, segments_intersect
 from ..intention import GoalModel
 from ..planning import make_planner, planner_names
 from ..recording import Recorder
@@ -263,7 +263,11 @@ class Episode:
                 rays = np.concatenate([np.broadcast_to(self.pose[:2], (cand.size, 2)), snap.xy[cand]], axis=1)
                 blocked = segments_intersect(rays, seg).any(axis=1)
                 cand = cand[~blocked]
-        row = {int(i): k for k, i in enumerate(cand)}
+        return self._people_and_groups(snap, cand)
+
+    def _people_and_groups(self, snap: PeopleSnapshot, idx: IntArray) -> tuple[list[Person], list[Group]]:
+        """The people ``idx`` of a snapshot and the groups all of whose members are among them."""
+        row = {int(i): k for k, i in enumerate(idx)}
         people = [
             Person(
                 float(snap.xy[i, 0]),
@@ -273,7 +277,7 @@ class Episode:
                 float(snap.vel[i, 1]),
                 int(snap.ids[i]),
             )
-            for i in cand
+            for i in idx
         ]
         groups = []
         stride = self.cfg.social.stride
@@ -317,25 +321,7 @@ class Episode:
                     in_reach[list(g.members)] = True
             keep = keep & in_reach
         idx = np.nonzero(keep)[0]
-        row = {int(i): k for k, i in enumerate(idx)}
-        people = [
-            Person(
-                float(snap.xy[i, 0]),
-                float(snap.xy[i, 1]),
-                float(snap.heading[i]),
-                float(snap.vel[i, 0]),
-                float(snap.vel[i, 1]),
-                int(snap.ids[i]),
-            )
-            for i in idx
-        ]
-        groups = []
-        stride = self.cfg.social.stride
-        for g in snap.groups:
-            if all(m in row for m in g.members):
-                groups.append(
-                    Group.from_members(people, [row[m] for m in g.members], stride, walking=g.walking, id=g.id)
-                )
+        people, groups = self._people_and_groups(snap, idx)
         scene = SocialScene(tuple(people), tuple(groups), self.cfg.social)
         return scene, [p.id for p in people], [g.id for g in groups]
 
