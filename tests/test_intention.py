@@ -152,5 +152,22 @@ def test_estimator_prefers_a_preset_goal_in_the_joystick_direction() -> None:
     assert not out.is_random and np.array_equal(out.goal, preset[0])
     # Confidence of the kept pre-set goal falls when the stick turns away from it.
     toward = est.update(np.zeros(3), 0.0, preset).confidence
-    away = est.update(np.zeros(3), 2.5, preset).confidence
+    away = est.update(np.zeros(3), 0.9, preset).confidence
     assert away < toward
+
+
+def test_a_preset_goal_behind_the_stick_is_no_candidate() -> None:
+    # hall_groups (issue 19): a near pre-set goal 120 degrees from the stick won over the random goal's
+    # delta, was abandoned at the next update and won again, holding a turning user to it.
+    preset = np.array([[-0.5, 1.0, 0.0], [2.0, 0.3, 0.0]])
+    x_r = np.array([2.5, 0.0, 0.0])
+    post = posterior(np.zeros(3), 0.0, x_r, preset, CFG)
+    assert post[1] == 0.0 and post[2] > 0.0 and post.sum() == pytest.approx(1.0)
+    # 80 degrees off is still a candidate (the paper's correction of an impaired stick), and wins
+    side = np.array([[0.3, 1.6, 0.0]])
+    assert np.argmax(posterior(np.zeros(3), 0.0, x_r, side, CFG)) == 1
+    # every pre-set goal behind and no random goal: none is chosen, the user steers
+    est = IntentionEstimator(CFG, np.random.default_rng(1))
+    none_free = est.update(np.zeros(3), 0.0, preset[:1], is_free=lambda xy: np.zeros(len(xy), dtype=bool))
+    assert none_free.goal is None and none_free.confidence == 0.0
+    assert posterior(np.zeros(3), 0.0, None, preset[:1], CFG).tolist() == [0.0]

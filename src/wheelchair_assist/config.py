@@ -208,7 +208,9 @@ class IntentionConfig:
     ``delta`` is the random goal's prior. A kept goal is abandoned when the
     joystick points more than ``reject_angle`` (rad) away from it; a random goal is drawn among
     ``goal_tries`` candidates so that it lies in free space, in a sector widened when blocked up to the
-    half-angle ``sector_cap`` (rad) around the joystick direction and no further.
+    half-angle ``sector_cap`` (rad) around the joystick direction and no further. A pre-set goal more
+    than ``behind_angle`` (rad) from the joystick direction is no candidate: the stick drives the chair
+    away from it (at pi/2 and beyond, following the stick makes the goal farther).
     """
 
     r_min: float = 1.5
@@ -222,14 +224,19 @@ class IntentionConfig:
     reject_angle: float = 1.0
     goal_tries: int = 16
     sector_cap: float = math.pi / 4
+    behind_angle: float = math.pi / 2
 
     def __post_init__(self) -> None:
-        _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max", "reject_angle", "sector_cap")
+        _positive(
+            self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max", "reject_angle", "sector_cap", "behind_angle"
+        )
         _positive_int(self, "goal_tries", at_most=10_000)
         if self.r_min >= self.r_max:
             raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")
         if self.phi_r > math.pi:
             raise ConfigError(f"phi_r is a half-angle in rad, at most pi, got {self.phi_r}", "phi_r")
+        if self.behind_angle > math.pi:
+            raise ConfigError(f"behind_angle is an angle in rad, at most pi, got {self.behind_angle}", "behind_angle")
         if not self.phi_r <= self.sector_cap <= math.pi:
             raise ConfigError(
                 f"sector_cap is a half-angle in rad, from phi_r ({self.phi_r}) to pi, got {self.sector_cap}",

@@ -156,8 +156,10 @@ def posterior(
 
     The random goal's prior is ``delta``; the pre-set goals' prior follows ``cfg.prior``: with
     ``learned`` it is ``model.prior``, the likelihood takes the model's bearings, and a pre-set goal
-    whose bearing is more than ``reject_angle`` from the joystick direction gets 0. When every product
-    is 0 the random goal (or a uniform choice) takes it all.
+    whose bearing is more than ``reject_angle`` from the joystick direction gets 0; with the other
+    priors a pre-set goal more than ``behind_angle`` from it gets 0 (the stick drives away from it).
+    When every product is 0 the random goal (or a uniform choice among the pre-set goals not excluded;
+    all zeros when every one is) takes it all.
     """
     p = np.asarray(pose, dtype=float).reshape(3)
     presets = np.asarray(preset_goals, dtype=float).reshape(-1, 3)
@@ -181,7 +183,16 @@ def posterior(
         # With a learned prior a pre-set goal the abandon rule would reject at once is no candidate: its
         # strong prior would otherwise win, be abandoned at the next update and win again.
         off = np.abs(wrap_angle(bearings - phi_star))
-        lik = np.where(np.isfinite(off) & (off > cfg.reject_angle), 0.0, lik)
+        excluded = np.isfinite(off) & (off > cfg.reject_angle)
+    else:
+        # A pre-set goal behind the stick is no candidate: eq. 4's likelihood falls only linearly to 0 at
+        # pi, so against the random goal's small delta a near one would win at 120 degrees off, be
+        # abandoned at the next update and win again, holding a user who turned from it to it.
+        off = np.abs(wrap_angle(np.arctan2(goals[:, 1] - p[1], goals[:, 0] - p[0]) - phi_star))
+        excluded = off > cfg.behind_angle
+        if random_goal is not None:
+            excluded[0] = False
+    lik = np.where(excluded, 0.0, lik)
     if random_goal is not None:
         prior = np.concatenate([[cfg.delta], prior])
     post = lik * prior
@@ -190,8 +201,8 @@ def posterior(
         out = np.zeros(goals.shape[0])
         if random_goal is not None:
             out[0] = 1.0
-        else:
-            out[:] = 1.0 / goals.shape[0]
+        elif not excluded.all():
+            out[~excluded] = 1.0 / np.count_nonzero(~excluded)
         return out
     return np.asarray(post / total)
 
@@ -318,6 +329,11 @@ class IntentionEstimator:
             self._last = IntentionEstimate(None, 0.0, candidates, post, True, renewed=True)
             return self._last
         k = int(np.argmax(post))
+        if post[k] <= 0.0:
+            # no free random goal and every pre-set goal behind the stick: no goal (the user steers)
+            self.state = IntentionState()
+            self._last = IntentionEstimate(None, 0.0, candidates, post, True, renewed=True)
+            return self._last
         goal = candidates[k].copy()
         is_random = x_r is not None and k == 0
         index = k - 1 if x_r is not None else k
