@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from wheelchair_assist.config import IntentionConfig
+from wheelchair_assist.config import ConfigError, IntentionConfig
 from wheelchair_assist.geometry import wrap_angle
 from wheelchair_assist.intention import (
     IntentionEstimator,
@@ -171,3 +171,8 @@ def test_a_preset_goal_behind_the_stick_is_no_candidate() -> None:
     none_free = est.update(np.zeros(3), 0.0, preset[:1], is_free=lambda xy: np.zeros(len(xy), dtype=bool))
     assert none_free.goal is None and none_free.confidence == 0.0
     assert posterior(np.zeros(3), 0.0, None, preset[:1], CFG).tolist() == [0.0]
+    # at pi the rule is off: the goal behind competes again (the code before issue 19's rule)
+    off = dataclasses.replace(CFG, behind_angle=math.pi)
+    assert posterior(np.zeros(3), 0.0, x_r, preset, off)[1] > 0.0
+    with pytest.raises(ConfigError, match="behind_angle"):
+        IntentionConfig(behind_angle=4.0)
