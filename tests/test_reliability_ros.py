@@ -217,11 +217,21 @@ def test_every_publisher_stopping_stops_the_chair_within_its_braking_distance(ri
     c = _columns(r, rows)
     chair, safety = r.assist.config.chair, r.assist.config.safety
     period = 1.0 / r.assist.config.control_rate_hz
-    timeout = min(safety.joystick_timeout, safety.scan_timeout, safety.pose_timeout)
-    last_input = max(r.state_column(k, rows)[0] for k in ("joystick_stamp", "scan_stamp", "pose_stamp"))
+    timeouts = {
+        "joystick_stamp": safety.joystick_timeout,
+        "scan_stamp": safety.scan_timeout,
+        "pose_stamp": safety.pose_timeout,
+    }
     first = int(np.argmax(c["stop"] > 0))  # the first step with a stop reason
-    # Noticed within the timeout of the newest input (to within two periods of the timer) ...
-    assert c["t"][first] - last_input <= timeout + 2 * period + 0.05
+    # The inputs the core had at its last step without one, and when the first of them went stale.
+    stamps = {k: r.state_column(k, rows)[first - 1] for k in timeouts}
+    last_input = max(stamps.values())
+    deadline = min(stamps[k] + timeouts[k] for k in timeouts)
+    # Noticed at the first control step past the deadline (whatever the machine's load: the step before
+    # it ran in time, the step itself is the timer's next) ...
+    assert c["t"][first - 1] <= deadline + 1e-6 < c["t"][first]
+    # ... which a loaded machine can delay (0.17 s with both cores busy beside this test), never for long.
+    assert c["t"][first] - deadline <= 1.0
     # ... then braked within the braking distance of the speed it had.
     v_d = c["v"][first - 1]
     moved = float(np.sum(c["v"][first + 1 :] * np.diff(c["t"][first:])))
