@@ -153,6 +153,23 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 icp=cfg.icp,
             )
             text = ev.render_localization(report)
+        elif args.what == "localization-cv":
+            from .experiments import localization_cv as lcv
+
+            report = lcv.eval_localization_cv(
+                args.log,
+                args.map,
+                folds=args.folds,
+                selection_seeds=args.seeds,
+                test_seeds=args.test_seeds,
+                grid=lcv.ThresholdGrid.parse(args.grid),
+                icp=cfg.icp,
+                grid_cfg=cfg.grid,
+                tie_m=args.tie_m,
+                fov_deg=args.fov_deg,
+                no_return_range=args.no_return_range,
+            )
+            text = lcv.render_localization_cv(report)
         else:
             report = ev.eval_groups(args.traj, args.groups, frame_period=args.frame_period, cfg=cfg.groups)
             text = ev.render_groups(report)
@@ -215,6 +232,25 @@ def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     q.add_argument("log", type=Path, metavar="LOG", help="CARMEN log with corrected poses")
     q.add_argument("--map", type=Path, required=True, metavar="MAP.yaml", help="map_server map (wheelchair-assist map)")
     q.add_argument("--seed", type=int, default=0, help="seed of the odometry's drift")
+    q.add_argument("--fov-deg", type=float, default=180.0, help="CARMEN FLASER field of view")
+    q.add_argument("--no-return-range", type=float, default=50.0, help="CARMEN reading meaning no echo (m)")
+
+    q = what.add_parser(
+        "localization-cv", parents=[common], help="the localisation thresholds chosen by cross-validation over blocks"
+    )
+    q.add_argument("log", type=Path, metavar="LOG", help="CARMEN log with corrected poses")
+    q.add_argument("--map", type=Path, default=None, metavar="MAP.yaml", help="map_server map (default: of the log)")
+    q.add_argument("--folds", type=int, default=5, help="contiguous blocks of scans, each held out once")
+    q.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="drift seeds of the selection")
+    q.add_argument("--test-seeds", type=int, nargs="+", default=[100, 101], help="drift seeds of the held-out score")
+    q.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2,...",
+        help="candidate values of min_fitness, min_constraint, max_jump or max_turn (repeatable)",
+    )
+    q.add_argument("--tie-m", type=float, default=1e-3, help="training ATEs this close are tied (m)")
     q.add_argument("--fov-deg", type=float, default=180.0, help="CARMEN FLASER field of view")
     q.add_argument("--no-return-range", type=float, default=50.0, help="CARMEN reading meaning no echo (m)")
 

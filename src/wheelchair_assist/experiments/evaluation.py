@@ -61,7 +61,7 @@ from ..perception.groups import GroupDetector
 from ..perception.icp import Reference, match_scans
 from ..perception.legeval import LegScores
 from ..perception.legs import LegDetector
-from ..perception.localization import LocalizerConfig, MapLocalizer
+from ..perception.localization import Localization, LocalizerConfig, MapLocalizer
 from ..perception.mapping import build_grid, map_cells, map_reference
 from ..perception.pipeline import PeoplePerception, rotate_vectors
 from ..perception.scan import LaserScan
@@ -778,6 +778,24 @@ def trajectory_errors(est: FloatArray, truth: FloatArray) -> Report:
     }
 
 
+def replay_localization(
+    localizer: MapLocalizer, scans: Sequence[LaserScan], odom: FloatArray, start: FloatArray
+) -> tuple[FloatArray, list[Localization]]:
+    """The estimated poses ``(S, 3)`` of a replay of ``scans`` taken at odometry poses ``odom (S, 3)``,
+    the first at ``start (3,)`` (known: not matched), each later one localised by ``localizer`` (its
+    correction carried from scan to scan), and the outcome of each of those ``S - 1`` scans."""
+    if len(scans) != odom.shape[0]:
+        raise ValueError(f"got {len(scans)} scans but {odom.shape[0]} odometry poses")
+    est = np.zeros((len(scans), 3))
+    est[0] = np.asarray(start, dtype=float).reshape(3)
+    outcomes = []
+    for k in range(1, len(scans)):
+        out = localizer.update(scans[k], odom[k])
+        est[k] = out.pose
+        outcomes.append(out)
+    return est, outcomes
+
+
 def eval_localization(
     log_path: str | Path,
     map_path: str | Path,
@@ -798,19 +816,15 @@ def eval_localization(
     m = read_map(map_path)
     loc = MapLocalizer(map_reference(m), cfg, icp)
     t_ref = time.perf_counter() - t0
-    est = np.zeros_like(truth)
-    est[0] = truth[0]
-    reasons: dict[str, int] = {}
-    fitness = []
     t1 = time.perf_counter()
-    for k in range(1, len(scans)):
-        out = loc.update(scans[k], odom[k])
-        est[k] = out.pose
-        fitness.append(out.fitness)
+    est, outcomes = replay_localization(loc, scans, odom, truth[0])
+    t_loc = time.perf_counter() - t1
+    reasons: dict[str, int] = {}
+    fitness = [out.fitness for out in outcomes]
+    for out in outcomes:
         if not out.accepted:
             key = re.sub(r"-?\d+(\.\d+)?", "N", out.reason)
             reasons[key] = reasons.get(key, 0) + 1
-    t_loc = time.perf_counter() - t1
     return {
         "command": "localization",
         "log": str(log_path),
@@ -947,6 +961,7 @@ __all__ = [
     "render_scanmatch",
     "render_tracking",
     "render_velocity",
+    "replay_localization",
     "table",
     "trajectory_errors",
     "write_json",
