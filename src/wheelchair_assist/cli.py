@@ -241,8 +241,10 @@ def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     q.add_argument("log", type=Path, metavar="LOG", help="CARMEN log with corrected poses")
     q.add_argument("--map", type=Path, default=None, metavar="MAP.yaml", help="map_server map (default: of the log)")
     q.add_argument("--folds", type=int, default=5, help="contiguous blocks of scans, each held out once")
-    q.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="drift seeds of the selection")
-    q.add_argument("--test-seeds", type=int, nargs="+", default=[100, 101], help="drift seeds of the held-out score")
+    q.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="drift seeds of the selection")
+    q.add_argument(
+        "--test-seeds", type=int, nargs="+", default=list(range(100, 110)), help="drift seeds of the held-out score"
+    )
     q.add_argument(
         "--grid",
         action="append",

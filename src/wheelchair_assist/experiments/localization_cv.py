@@ -48,6 +48,11 @@ from .evaluation import OdometryDrift, Report, carmen_scans, replay_localization
 THRESHOLDS = ("min_fitness", "min_constraint", "max_jump", "max_turn")
 """The :class:`LocalizerConfig` fields the cross-validation chooses (``weak_direction`` stays)."""
 
+SELECTION_SEEDS = (0, 1, 2)
+"""The drift seeds the thresholds are chosen with (each block's drift is seeded by ``(seed, block)``)."""
+TEST_SEEDS = tuple(range(100, 110))
+"""The drift seeds of the held-out score (a held-out replay costs at most two settings per seed)."""
+
 BlockScore = Callable[[LocalizerConfig, int, int], float]
 """``score(thresholds, block, seed)``: the ATE (m) of one block's replay with one drift seed."""
 
@@ -176,11 +181,13 @@ def cross_validate_thresholds(
     train = np.array([[[scored(c, b, s) for s in sel] for b in range(folds)] for c in candidates])
     default_train = np.array([[scored(defaults, b, s) for s in sel] for b in range(folds)])
     rows = []
+    picks: list[LocalizerConfig] = []
     for k in range(folds):
         others = [b for b in range(folds) if b != k]
         means = train[:, others, :].mean(axis=(1, 2))
         i = select_thresholds(candidates, means, defaults, tie_m)
         chosen = candidates[i]
+        picks.append(chosen)
         rows.append(
             {
                 "fold": k,
@@ -191,13 +198,13 @@ def cross_validate_thresholds(
                 "train_ate_defaults_m": float(default_train[others].mean()),
                 "heldout_ate_chosen_m": float(np.mean([scored(chosen, k, s) for s in test])),
                 "heldout_ate_defaults_m": float(np.mean([scored(defaults, k, s) for s in test])),
+                "heldout_ate_chosen_per_seed_m": [scored(chosen, k, s) for s in test],
+                "heldout_ate_defaults_per_seed_m": [scored(defaults, k, s) for s in test],
             }
         )
-    settings = Counter(tuple(r["chosen"].values()) for r in rows)
-    ranked = sorted(
-        settings.items(),
-        key=lambda kv: (-kv[1], _closeness(replace(defaults, **dict(zip(THRESHOLDS, kv[0], strict=True))), defaults)),
-    )
+    by_setting = {tuple(thresholds_of(p).values()): p for p in picks}
+    settings = Counter(tuple(thresholds_of(p).values()) for p in picks)
+    ranked = sorted(settings.items(), key=lambda kv: (-kv[1], _closeness(by_setting[kv[0]], defaults)))
     top, top_count = ranked[0]
     majority = dict(zip(THRESHOLDS, top, strict=True)) if 2 * top_count > folds else None
     return {
@@ -211,11 +218,13 @@ def cross_validate_thresholds(
         "mean_heldout_ate_defaults_m": float(np.mean([r["heldout_ate_defaults_m"] for r in rows])),
         "chosen_settings": [{"thresholds": dict(zip(THRESHOLDS, vals, strict=True)), "folds": n} for vals, n in ranked],
         "chosen_values": {
-            n: {f"{v:g}": c for v, c in sorted(Counter(r["chosen"][n] for r in rows).items())} for n in THRESHOLDS
+            n: {f"{v:g}": c for v, c in sorted(Counter(float(getattr(p, n)) for p in picks).items())}
+            for n in THRESHOLDS
         },
         "majority": majority,
         "majority_folds": top_count if majority is not None else 0,
         "majority_is_defaults": majority is not None and majority == thresholds_of(defaults),
+        "selection_ate_defaults_per_block_m": default_train.tolist(),
         "replays": len(memo),
     }
 
@@ -226,8 +235,8 @@ def localization_cv(
     reference: Reference,
     *,
     folds: int = 5,
-    selection_seeds: Sequence[int] = (0, 1),
-    test_seeds: Sequence[int] = (100, 101),
+    selection_seeds: Sequence[int] = SELECTION_SEEDS,
+    test_seeds: Sequence[int] = TEST_SEEDS,
     grid: ThresholdGrid | None = None,
     defaults: LocalizerConfig | None = None,
     drift: OdometryDrift | None = None,
@@ -277,8 +286,8 @@ def eval_localization_cv(
     map_path: str | Path | None = None,
     *,
     folds: int = 5,
-    selection_seeds: Sequence[int] = (0, 1),
-    test_seeds: Sequence[int] = (100, 101),
+    selection_seeds: Sequence[int] = SELECTION_SEEDS,
+    test_seeds: Sequence[int] = TEST_SEEDS,
     grid: ThresholdGrid | None = None,
     icp: IcpConfig | None = None,
     grid_cfg: GridConfig | None = None,
@@ -352,6 +361,8 @@ def render_localization_cv(r: Report) -> str:
 
 __all__ = [
     "THRESHOLDS",
+    "SELECTION_SEEDS",
+    "TEST_SEEDS",
     "BlockScore",
     "ThresholdGrid",
     "contiguous_blocks",
