@@ -15,6 +15,7 @@ from wheelchair_assist.config import ConfigError
 from wheelchair_assist.experiments import evaluation as ev
 from wheelchair_assist.experiments.localization_cv import (
     THRESHOLDS,
+    CrossValidation,
     ThresholdGrid,
     contiguous_blocks,
     cross_validate_thresholds,
@@ -84,11 +85,11 @@ def test_selection_takes_the_lowest_and_breaks_ties_toward_the_defaults() -> Non
 def test_the_held_out_block_never_chooses_and_is_scored_alone() -> None:
     """A candidate that is best only because of one block wins every fold but the one holding that
     block out; test seeds are used only on the held-out block, for the chosen setting and the defaults."""
-    c = ThresholdGrid(min_fitness=(0.4, 0.5), min_constraint=(0.05,), max_jump=(0.25,), max_turn=(0.35,)).candidates(
-        DEFAULTS
-    )
+    grid = ThresholdGrid(min_fitness=(0.4, 0.5), min_constraint=(0.05,), max_jump=(0.25,), max_turn=(0.35,))
+    c = grid.candidates(DEFAULTS)
     other = c[0]  # min_fitness 0.4; c[1] is the defaults
-    folds, sel, test = 5, (0, 1), (7, 8)
+    folds, test = 5, (7, 8)
+    cv = CrossValidation(folds, (0, 1), test, grid)
     calls: list[tuple[float, int, int]] = []
 
     def score(cfg: LocalizerConfig, block: int, seed: int) -> float:
@@ -99,7 +100,7 @@ def test_the_held_out_block_never_chooses_and_is_scored_alone() -> None:
             return 0.0 if block == 2 else 1.2  # mean over four blocks with block 2: 0.9 < 1.0
         return 1.0
 
-    r = cross_validate_thresholds(score, folds, c, DEFAULTS, sel, test)
+    r = cross_validate_thresholds(score, DEFAULTS, cv)
     chosen = [f["chosen"]["min_fitness"] for f in r["folds"]]
     assert chosen == [0.4, 0.4, 0.5, 0.4, 0.4]
     assert all(f["chosen"] in [thresholds_of(x) for x in c] for f in r["folds"])
@@ -118,10 +119,15 @@ def test_the_held_out_block_never_chooses_and_is_scored_alone() -> None:
     assert r["chosen_values"]["min_fitness"] == {"0.4": 4, "0.5": 1}
     assert r["mean_heldout_ate_chosen_m"] == pytest.approx(np.mean([f["heldout_ate_chosen_m"] for f in r["folds"]]))
     # a flat score: every fold keeps the defaults
-    flat = cross_validate_thresholds(lambda cfg, b, s: 0.05, folds, c, DEFAULTS, sel, test)
+    flat = cross_validate_thresholds(lambda cfg, b, s: 0.05, DEFAULTS, cv)
     assert flat["majority_is_defaults"] and all(f["chosen_is_defaults"] for f in flat["folds"])
     with pytest.raises(ConfigError, match="overlap"):
-        cross_validate_thresholds(score, folds, c, DEFAULTS, (0, 1), (1, 2))
+        CrossValidation(selection_seeds=(0, 1), test_seeds=(1, 2))
+    with pytest.raises(ConfigError, match=">= 0"):
+        CrossValidation(selection_seeds=(-1,))
+    with pytest.raises(ConfigError, match="at least 2 folds"):
+        CrossValidation(folds=1)
+    assert CrossValidation(selection_seeds=[3, 4]).selection_seeds == (3, 4)  # type: ignore[arg-type]
 
 
 def _room_log(n: int = 32) -> tuple[list, np.ndarray]:  # type: ignore[type-arg]
@@ -141,9 +147,9 @@ def test_localization_cv_on_a_synthetic_log_is_reproducible_and_scores_each_bloc
     # a fitness bar of 0.999 or a constraint bar of 0.9 refuses every match: the odometry alone
     grid = ThresholdGrid(min_fitness=(0.5, 0.999), min_constraint=(0.05, 0.9), max_jump=(0.01, 0.25), max_turn=(0.35,))
     drift = ev.OdometryDrift(trans_noise=0.1, scale_bias=0.2, heading_bias=0.15)
-    kw = {"folds": 4, "selection_seeds": (0,), "test_seeds": (5,), "grid": grid, "drift": drift}
-    r = localization_cv(scans, truth, ref, **kw)  # type: ignore[arg-type]
-    again = localization_cv(scans, truth, ref, **kw)  # type: ignore[arg-type]
+    cv = CrossValidation(4, (0,), (5,), grid)
+    r = localization_cv(scans, truth, ref, cv, drift=drift)
+    again = localization_cv(scans, truth, ref, cv, drift=drift)
     r.pop("seconds")
     again.pop("seconds")
     assert json.dumps(r, sort_keys=True) == json.dumps(again, sort_keys=True)  # same seeds, same report
@@ -162,7 +168,7 @@ def test_localization_cv_on_a_synthetic_log_is_reproducible_and_scores_each_bloc
     assert r["mean_heldout_ate_chosen_m"] < 0.6 * mean_odometry
     assert r["majority_is_defaults"] and r["scans"] == 32 and set(r["defaults"]) == set(THRESHOLDS)
     # other test seeds: other held-out numbers, the same choices
-    other = localization_cv(scans, truth, ref, **{**kw, "test_seeds": (6,)})  # type: ignore[arg-type]
+    other = localization_cv(scans, truth, ref, CrossValidation(4, (0,), (6,), grid), drift=drift)
     assert [f["chosen"] for f in other["folds"]] == [f["chosen"] for f in r["folds"]]
     assert [f["heldout_ate_defaults_m"] for f in other["folds"]] != [f["heldout_ate_defaults_m"] for f in r["folds"]]
 

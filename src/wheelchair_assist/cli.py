@@ -156,16 +156,15 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         elif args.what == "localization-cv":
             from .experiments import localization_cv as lcv
 
+            cv = lcv.CrossValidation(
+                args.folds, tuple(args.seeds), tuple(args.test_seeds), lcv.ThresholdGrid.parse(args.grid), args.tie_m
+            )
             report = lcv.eval_localization_cv(
                 args.log,
                 args.map,
-                folds=args.folds,
-                selection_seeds=args.seeds,
-                test_seeds=args.test_seeds,
-                grid=lcv.ThresholdGrid.parse(args.grid),
+                cv,
                 icp=cfg.icp,
                 grid_cfg=cfg.grid,
-                tie_m=args.tie_m,
                 fov_deg=args.fov_deg,
                 no_return_range=args.no_return_range,
             )

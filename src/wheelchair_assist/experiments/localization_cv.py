@@ -99,6 +99,34 @@ class ThresholdGrid:
         return cls(**axes)
 
 
+@dataclass(frozen=True)
+class CrossValidation:
+    """How the thresholds are cross-validated: ``folds`` contiguous blocks, each held out once; the
+    drift seeds of the selection and (disjoint from them) of the held-out score; the candidates;
+    training scores within ``tie_m`` (m) of the lowest count as tied (broken toward the defaults)."""
+
+    folds: int = 5
+    selection_seeds: tuple[int, ...] = SELECTION_SEEDS
+    test_seeds: tuple[int, ...] = TEST_SEEDS
+    grid: ThresholdGrid = ThresholdGrid()
+    tie_m: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.folds < 2:
+            raise ConfigError(f"cross-validation needs at least 2 folds, got {self.folds}", "folds")
+        sel, test = tuple(int(s) for s in self.selection_seeds), tuple(int(s) for s in self.test_seeds)
+        if not sel or not test:
+            raise ConfigError("both the selection seeds and the test seeds need at least one seed", "seeds")
+        if min(sel + test) < 0:
+            raise ConfigError("seeds must be >= 0", "seeds")
+        if set(sel) & set(test):
+            raise ConfigError(f"the selection and test seeds overlap: {sorted(set(sel) & set(test))}", "seeds")
+        if not math.isfinite(self.tie_m) or self.tie_m < 0.0:
+            raise ConfigError(f"tie_m must be >= 0 and finite, got {self.tie_m!r}", "tie_m")
+        object.__setattr__(self, "selection_seeds", sel)
+        object.__setattr__(self, "test_seeds", test)
+
+
 def thresholds_of(cfg: LocalizerConfig) -> dict[str, float]:
     """The chosen thresholds of ``cfg``, by name."""
     return {n: float(getattr(cfg, n)) for n in THRESHOLDS}
@@ -140,17 +168,9 @@ def select_thresholds(
     return int(min(near, key=lambda i: (*_closeness(candidates[int(i)], defaults), int(i))))
 
 
-def cross_validate_thresholds(
-    score: BlockScore,
-    folds: int,
-    candidates: Sequence[LocalizerConfig],
-    defaults: LocalizerConfig,
-    selection_seeds: Sequence[int],
-    test_seeds: Sequence[int],
-    *,
-    tie_m: float = 1e-3,
-) -> Report:
-    """Leave-one-block-out choice of the thresholds (see the module docstring).
+def cross_validate_thresholds(score: BlockScore, defaults: LocalizerConfig, cv: CrossValidation) -> Report:
+    """Leave-one-block-out choice of the thresholds among ``cv.grid``'s candidates on ``defaults``
+    (see the module docstring).
 
     ``score(cfg, block, seed)`` is called for every candidate, block and selection seed (each
     block trains the folds it is not held out in), and for each fold with its held-out block, the
@@ -158,17 +178,8 @@ def cross_validate_thresholds(
     Returns per fold the chosen thresholds, their training score beside the defaults', the held-out
     ATE (mean over the test seeds) of both, their means over folds, and how often each setting and
     each threshold's value was chosen."""
-    if folds < 2:
-        raise ConfigError(f"cross-validation needs at least 2 folds, got {folds}", "folds")
-    if not candidates:
-        raise ConfigError("no candidate thresholds", "grid")
-    sel, test = [int(s) for s in selection_seeds], [int(s) for s in test_seeds]
-    if not sel or not test:
-        raise ConfigError("both the selection seeds and the test seeds need at least one seed", "seeds")
-    if set(sel) & set(test):
-        raise ConfigError(f"the selection and test seeds overlap: {sorted(set(sel) & set(test))}", "seeds")
-    if not math.isfinite(tie_m) or tie_m < 0.0:
-        raise ConfigError(f"tie_m must be >= 0 and finite, got {tie_m!r}", "tie_m")
+    candidates = cv.grid.candidates(defaults)
+    folds, sel, test, tie_m = cv.folds, list(cv.selection_seeds), list(cv.test_seeds), cv.tie_m
     memo: dict[tuple[LocalizerConfig, int, int], float] = {}
 
     def scored(cfg: LocalizerConfig, block: int, seed: int) -> float:
@@ -233,29 +244,23 @@ def localization_cv(
     scans: Sequence[LaserScan],
     truth: FloatArray,
     reference: Reference,
+    cv: CrossValidation | None = None,
     *,
-    folds: int = 5,
-    selection_seeds: Sequence[int] = SELECTION_SEEDS,
-    test_seeds: Sequence[int] = TEST_SEEDS,
-    grid: ThresholdGrid | None = None,
     defaults: LocalizerConfig | None = None,
     drift: OdometryDrift | None = None,
     icp: IcpConfig | None = None,
-    tie_m: float = 1e-3,
 ) -> Report:
     """:func:`cross_validate_thresholds` over contiguous blocks of ``scans`` taken at true poses
     ``truth (S, 3)``, each replayed against ``reference`` (a map's, :func:`map_reference`) with odometry
     from ``drift`` seeded by ``(seed, block)``. Adds the blocks, the drift and each held-out block's
     ATE of the odometry alone (test seeds)."""
+    c = CrossValidation() if cv is None else cv
     poses = np.asarray(truth, dtype=float).reshape(-1, 3)
     if len(scans) != poses.shape[0]:
         raise ValueError(f"got {len(scans)} scans but {poses.shape[0]} poses")
-    if any(int(s) < 0 for s in [*selection_seeds, *test_seeds]):
-        raise ConfigError("seeds must be >= 0", "seeds")
     dm = OdometryDrift() if drift is None else drift
     base = LocalizerConfig() if defaults is None else defaults
-    candidates = (ThresholdGrid() if grid is None else grid).candidates(base)
-    blocks = contiguous_blocks(len(scans), folds)
+    blocks = contiguous_blocks(len(scans), c.folds)
 
     def odometry(block: int, seed: int) -> FloatArray:
         return dm.odometry(poses[blocks[block]], np.random.default_rng([seed, block]))
@@ -268,7 +273,7 @@ def localization_cv(
         return float(trajectory_errors(est, poses[idx])["ate_rmse_m"])
 
     t0 = time.perf_counter()
-    report = cross_validate_thresholds(score, folds, candidates, base, selection_seeds, test_seeds, tie_m=tie_m)
+    report = cross_validate_thresholds(score, base, c)
     seconds = time.perf_counter() - t0
     for row, idx in zip(report["folds"], blocks, strict=True):
         row["block"] = [idx.start, idx.stop]
@@ -284,14 +289,10 @@ def localization_cv(
 def eval_localization_cv(
     log_path: str | Path,
     map_path: str | Path | None = None,
+    cv: CrossValidation | None = None,
     *,
-    folds: int = 5,
-    selection_seeds: Sequence[int] = SELECTION_SEEDS,
-    test_seeds: Sequence[int] = TEST_SEEDS,
-    grid: ThresholdGrid | None = None,
     icp: IcpConfig | None = None,
     grid_cfg: GridConfig | None = None,
-    tie_m: float = 1e-3,
     fov_deg: float = 180.0,
     no_return_range: float = 50.0,
 ) -> Report:
@@ -300,17 +301,7 @@ def eval_localization_cv(
     ``wheelchair-assist map`` makes of the log (built in memory with ``grid_cfg``)."""
     scans, truth = carmen_scans(log_path, fov_deg=fov_deg, no_return_range=no_return_range)
     occupancy = read_map(map_path) if map_path is not None else build_grid(scans, truth, grid_cfg)
-    report = localization_cv(
-        scans,
-        truth,
-        map_reference(occupancy),
-        folds=folds,
-        selection_seeds=selection_seeds,
-        test_seeds=test_seeds,
-        grid=grid,
-        icp=icp,
-        tie_m=tie_m,
-    )
+    report = localization_cv(scans, truth, map_reference(occupancy), cv, icp=icp)
     report.update(log=str(log_path), map=str(map_path) if map_path is not None else "built from the log")
     return report
 
@@ -360,10 +351,11 @@ def render_localization_cv(r: Report) -> str:
 
 
 __all__ = [
-    "THRESHOLDS",
     "SELECTION_SEEDS",
     "TEST_SEEDS",
+    "THRESHOLDS",
     "BlockScore",
+    "CrossValidation",
     "ThresholdGrid",
     "contiguous_blocks",
     "cross_validate_thresholds",
