@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,8 @@ from wheelchair_assist.geometry import compose
 from wheelchair_assist.perception import GridConfig, build_grid, map_reference
 from wheelchair_assist.perception.localization import LocalizerConfig, MapLocalizer
 
-DEFAULTS = LocalizerConfig()
+# the reference setting of these tests (not the shipped defaults, which the cross-validation may move)
+DEFAULTS = LocalizerConfig(min_fitness=0.5, min_constraint=0.05, weak_direction=0.15, max_jump=0.25, max_turn=0.35)
 
 
 @given(st.integers(2, 12), st.integers(0, 200))
@@ -49,10 +51,10 @@ def test_blocks_need_two_folds_and_two_scans_each() -> None:
 
 def test_grid_candidates_and_parsing() -> None:
     grid = ThresholdGrid()
-    cands = grid.candidates(DEFAULTS)
+    cands = grid.candidates(LocalizerConfig(weak_direction=0.2))
     assert len(cands) == 3**4 and len(set(cands)) == 81
-    assert DEFAULTS in cands  # the default grid is around the defaults
-    assert all(c.weak_direction == DEFAULTS.weak_direction for c in cands)
+    assert replace(LocalizerConfig(), weak_direction=0.2) in cands  # the default grid is around the defaults
+    assert all(c.weak_direction == 0.2 for c in cands)
     g = ThresholdGrid.parse(["max_jump=0.1,0.2", "min_fitness = 0.3"])
     assert g.max_jump == (0.1, 0.2) and g.min_fitness == (0.3,) and g.max_turn == ThresholdGrid().max_turn
     with pytest.raises(ConfigError, match="did you mean 'max_jump'"):
@@ -117,6 +119,8 @@ def test_the_held_out_block_never_chooses_and_is_scored_alone() -> None:
     assert len(calls) == len(set(calls)) == r["replays"]  # each replay once
     assert r["majority"] == thresholds_of(other) and r["majority_folds"] == 4 and not r["majority_is_defaults"]
     assert r["chosen_values"]["min_fitness"] == {"0.4": 4, "0.5": 1}
+    table = {e["thresholds"]["min_fitness"]: e["per_block"] for e in r["selection_ate_per_candidate_m"]}
+    assert table == {0.4: [1.2, 1.2, 0.0, 1.2, 1.2], 0.5: [1.0] * 5}
     assert r["mean_heldout_ate_chosen_m"] == pytest.approx(np.mean([f["heldout_ate_chosen_m"] for f in r["folds"]]))
     # a flat score: every fold keeps the defaults
     flat = cross_validate_thresholds(lambda cfg, b, s: 0.05, DEFAULTS, cv)
@@ -148,8 +152,8 @@ def test_localization_cv_on_a_synthetic_log_is_reproducible_and_scores_each_bloc
     grid = ThresholdGrid(min_fitness=(0.5, 0.999), min_constraint=(0.05, 0.9), max_jump=(0.01, 0.25), max_turn=(0.35,))
     drift = ev.OdometryDrift(trans_noise=0.1, scale_bias=0.2, heading_bias=0.15)
     cv = CrossValidation(4, (0,), (5,), grid)
-    r = localization_cv(scans, truth, ref, cv, drift=drift)
-    again = localization_cv(scans, truth, ref, cv, drift=drift)
+    r = localization_cv(scans, truth, ref, cv, defaults=DEFAULTS, drift=drift)
+    again = localization_cv(scans, truth, ref, cv, defaults=DEFAULTS, drift=drift)
     r.pop("seconds")
     again.pop("seconds")
     assert json.dumps(r, sort_keys=True) == json.dumps(again, sort_keys=True)  # same seeds, same report
@@ -168,7 +172,7 @@ def test_localization_cv_on_a_synthetic_log_is_reproducible_and_scores_each_bloc
     assert r["mean_heldout_ate_chosen_m"] < 0.6 * mean_odometry
     assert r["majority_is_defaults"] and r["scans"] == 32 and set(r["defaults"]) == set(THRESHOLDS)
     # other test seeds: other held-out numbers, the same choices
-    other = localization_cv(scans, truth, ref, CrossValidation(4, (0,), (6,), grid), drift=drift)
+    other = localization_cv(scans, truth, ref, CrossValidation(4, (0,), (6,), grid), defaults=DEFAULTS, drift=drift)
     assert [f["chosen"] for f in other["folds"]] == [f["chosen"] for f in r["folds"]]
     assert [f["heldout_ate_defaults_m"] for f in other["folds"]] != [f["heldout_ate_defaults_m"] for f in r["folds"]]
 

@@ -62,7 +62,7 @@ class ThresholdGrid:
     """The candidate values of each chosen threshold; the candidates are their product (in this
     order, the last field varying fastest), every other field taken from a base config."""
 
-    min_fitness: tuple[float, ...] = (0.4, 0.5, 0.6)
+    min_fitness: tuple[float, ...] = (0.3, 0.4, 0.5)
     min_constraint: tuple[float, ...] = (0.025, 0.05, 0.1)
     max_jump: tuple[float, ...] = (0.15, 0.25, 0.4)
     max_turn: tuple[float, ...] = (0.2, 0.35, 0.5)
@@ -236,6 +236,10 @@ def cross_validate_thresholds(score: BlockScore, defaults: LocalizerConfig, cv: 
         "majority_folds": top_count if majority is not None else 0,
         "majority_is_defaults": majority is not None and majority == thresholds_of(defaults),
         "selection_ate_defaults_per_block_m": default_train.tolist(),
+        "selection_ate_per_candidate_m": [
+            {"thresholds": thresholds_of(c), "per_block": t.mean(axis=1).tolist(), "mean": float(t.mean())}
+            for c, t in zip(candidates, train, strict=True)
+        ],
         "replays": len(memo),
     }
 

@@ -34,7 +34,7 @@ from .scan import LaserScan
 class LocalizerConfig:
     """When a scan-to-map match is trusted (see the module docstring)."""
 
-    min_fitness: float = 0.5
+    min_fitness: float = 0.4
     min_constraint: float = 0.05
     weak_direction: float = 0.15
     max_jump: float = 0.25
