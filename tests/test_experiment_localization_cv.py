@@ -22,6 +22,7 @@ from wheelchair_assist.experiments.localization_cv import (
     cross_validate_thresholds,
     localization_cv,
     select_thresholds,
+    thresholds_from,
     thresholds_of,
 )
 from wheelchair_assist.geometry import compose
@@ -69,6 +70,12 @@ def test_grid_candidates_and_parsing() -> None:
         ThresholdGrid(max_turn=(0.2, 0.2))
     with pytest.raises(ConfigError, match="min_fitness"):
         ThresholdGrid(min_fitness=(1.5,)).candidates(DEFAULTS)
+    assert thresholds_from(["min_fitness=0.5", "max_jump=0.3"]) == replace(
+        LocalizerConfig(), min_fitness=0.5, max_jump=0.3
+    )
+    assert thresholds_from([]) == LocalizerConfig()
+    with pytest.raises(ConfigError, match="one value"):
+        thresholds_from(["max_jump=0.3,0.4"])
 
 
 def test_selection_takes_the_lowest_and_breaks_ties_toward_the_defaults() -> None:

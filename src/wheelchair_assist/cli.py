@@ -163,6 +163,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 args.log,
                 args.map,
                 cv,
+                defaults=lcv.thresholds_from(args.defaults),
                 icp=cfg.icp,
                 grid_cfg=cfg.grid,
                 fov_deg=args.fov_deg,
@@ -250,6 +251,13 @@ def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         default=[],
         metavar="NAME=V1,V2,...",
         help="candidate values of min_fitness, min_constraint, max_jump or max_turn (repeatable)",
+    )
+    q.add_argument(
+        "--defaults",
+        action="append",
+        default=[],
+        metavar="NAME=V",
+        help="a threshold of the setting compared with and tied toward (default: the shipped one; repeatable)",
     )
     q.add_argument("--tie-m", type=float, default=1e-3, help="training ATEs this close are tied (m)")
     q.add_argument("--fov-deg", type=float, default=180.0, help="CARMEN FLASER field of view")

@@ -132,6 +132,16 @@ def thresholds_of(cfg: LocalizerConfig) -> dict[str, float]:
     return {n: float(getattr(cfg, n)) for n in THRESHOLDS}
 
 
+def thresholds_from(specs: Sequence[str], base: LocalizerConfig | None = None) -> LocalizerConfig:
+    """``base`` (the shipped defaults) with thresholds set by ``NAME=V`` strings (the CLI's ``--defaults``)."""
+    given = ThresholdGrid.parse(specs)
+    names = [spec.partition("=")[0].strip() for spec in specs]
+    for n in names:
+        if len(getattr(given, n)) != 1:
+            raise ConfigError(f"{n}: one value expected, got {getattr(given, n)}", n)
+    return replace(LocalizerConfig() if base is None else base, **{n: getattr(given, n)[0] for n in names})
+
+
 def contiguous_blocks(n_scans: int, folds: int) -> list[range]:
     """``folds`` contiguous blocks of scan indices partitioning ``range(n_scans)`` in order, their
     sizes differing by at most one; each needs at least 2 scans (a start and one matched scan)."""
@@ -295,17 +305,18 @@ def eval_localization_cv(
     map_path: str | Path | None = None,
     cv: CrossValidation | None = None,
     *,
+    defaults: LocalizerConfig | None = None,
     icp: IcpConfig | None = None,
     grid_cfg: GridConfig | None = None,
     fov_deg: float = 180.0,
     no_return_range: float = 50.0,
 ) -> Report:
     """``wheelchair-assist eval localization-cv``: :func:`localization_cv` on a CARMEN log (the
-    default drift and thresholds), against ``map_path`` (a map_server map) or, without it, the map
+    default drift; ``defaults``: the thresholds compared with, the shipped ones by default), against ``map_path`` (a map_server map) or, without it, the map
     ``wheelchair-assist map`` makes of the log (built in memory with ``grid_cfg``)."""
     scans, truth = carmen_scans(log_path, fov_deg=fov_deg, no_return_range=no_return_range)
     occupancy = read_map(map_path) if map_path is not None else build_grid(scans, truth, grid_cfg)
-    report = localization_cv(scans, truth, map_reference(occupancy), cv, icp=icp)
+    report = localization_cv(scans, truth, map_reference(occupancy), cv, defaults=defaults, icp=icp)
     report.update(log=str(log_path), map=str(map_path) if map_path is not None else "built from the log")
     return report
 
@@ -367,5 +378,6 @@ __all__ = [
     "localization_cv",
     "render_localization_cv",
     "select_thresholds",
+    "thresholds_from",
     "thresholds_of",
 ]
