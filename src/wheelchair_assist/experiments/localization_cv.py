@@ -312,8 +312,9 @@ def eval_localization_cv(
     no_return_range: float = 50.0,
 ) -> Report:
     """``wheelchair-assist eval localization-cv``: :func:`localization_cv` on a CARMEN log (the
-    default drift; ``defaults``: the thresholds compared with, the shipped ones by default), against ``map_path`` (a map_server map) or, without it, the map
-    ``wheelchair-assist map`` makes of the log (built in memory with ``grid_cfg``)."""
+    default drift; ``defaults``: the thresholds compared with, the shipped ones by default), against
+    ``map_path`` (a map_server map) or, without it, the map ``wheelchair-assist map`` makes of the
+    log (built in memory with ``grid_cfg``)."""
     scans, truth = carmen_scans(log_path, fov_deg=fov_deg, no_return_range=no_return_range)
     occupancy = read_map(map_path) if map_path is not None else build_grid(scans, truth, grid_cfg)
     report = localization_cv(scans, truth, map_reference(occupancy), cv, defaults=defaults, icp=icp)
