@@ -11,7 +11,8 @@ command prints. Topics, frames and thresholds are arguments whose defaults fit t
   leave-one-bag-out ones of ``train_legs cv``).
 - **velocity**: tracked velocities and headings of simulated walkers seen by the simulator's laser.
 - **localization**: a CARMEN log replayed with odometry made from its corrected poses by a stated,
-  seeded drift model, alone and corrected by scan-to-map ICP against a map of the log.
+  seeded drift model, alone and corrected by scan-to-map ICP against a map of the log (its trust
+  thresholds cross-validated over blocks of the log: :mod:`.localization_cv`, ``eval localization-cv``).
 - **tracking**: people tracks against hand-clicked positions of a followed person; a ground-truth
   position counts as found when a confirmed track is within ``radius`` at the scan it was clicked
   on (the latest scan before it in bag time). Identity switches are counted the CLEAR-MOT way: a
