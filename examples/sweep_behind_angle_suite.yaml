@@ -8,7 +8,7 @@ policy: proposed
 trials: 1                     # per scene and point
 seed: 0
 parameters:
-  intention.behind_angle: [1.0, 1.3, 1.5708, 2.0, 3.1416]
+  intention.behind_angle: [1.0, 1.3, 1.5708, 2.0, 3.14159]
 search: grid
 objective:
   minimise: exertion_per_s
