@@ -227,8 +227,8 @@ class IntentionConfig:
     behind_angle: float = math.pi / 2
 
     def __post_init__(self) -> None:
-        positive = ("r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max", "reject_angle", "sector_cap")
-        _positive(self, *positive, "behind_angle")
+        _positive(self, "r_min", "r_max", "phi_r", "prior_range", "d_min", "d_max")
+        _positive(self, "reject_angle", "sector_cap", "behind_angle")
         _positive_int(self, "goal_tries", at_most=10_000)
         if self.r_min >= self.r_max:
             raise ConfigError(f"r_min ({self.r_min}) must be < r_max ({self.r_max})", "r_min")

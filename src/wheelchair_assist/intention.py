@@ -118,14 +118,24 @@ def likelihood(pose: FloatArray, phi_star: float, goals: FloatArray, bearings: F
     ``bearings (G,)`` (rad, optional) replace the straight bearings where finite (a goal model's way
     around walls).
     """
+    return _likelihood_of(off_angles(pose, phi_star, goals, bearings))
+
+
+def off_angles(pose: FloatArray, phi_star: float, goals: FloatArray, bearings: FloatArray | None = None) -> FloatArray:
+    """``|phi_i|`` ``(G,)`` (rad, in ``[0, pi]``): the wrapped angle between the joystick direction
+    ``phi_star`` and the bearing from ``pose (3,)`` to each of ``goals (G, 2+)``, or ``bearings (G,)``
+    where finite (as in :func:`likelihood`)."""
     p = np.asarray(pose, dtype=float).reshape(3)
     g = np.asarray(goals, dtype=float).reshape(len(goals), -1)
     bearing = np.arctan2(g[:, 1] - p[1], g[:, 0] - p[0])
     if bearings is not None:
         b = np.asarray(bearings, dtype=float).reshape(-1)
         bearing = np.where(np.isfinite(b), b, bearing)
-    phi = np.abs(wrap_angle(bearing - phi_star))
-    raw = np.maximum(0.0, 1.0 - phi / math.pi)
+    return np.asarray(np.abs(wrap_angle(bearing - phi_star)))
+
+
+def _likelihood_of(off: FloatArray) -> FloatArray:
+    raw = np.maximum(0.0, 1.0 - off / math.pi)
     total = raw.sum()
     return raw / total if total > 0.0 else np.full(raw.shape, 1.0 / max(1, raw.size))
 
@@ -178,21 +188,20 @@ def posterior(
     else:
         d = np.hypot(presets[:, 0] - p[0], presets[:, 1] - p[1])
         prior = preset_prior(d, cfg.prior, cfg.prior_range)
-    lik = likelihood(p, phi_star, goals, bearings)
+    off = off_angles(p, phi_star, goals, bearings)
     if bearings is not None:
-        # With a learned prior a pre-set goal the abandon rule would reject at once is no candidate: its
-        # strong prior would otherwise win, be abandoned at the next update and win again.
-        off = np.abs(wrap_angle(bearings - phi_star))
-        excluded = np.isfinite(off) & (off > cfg.reject_angle)
+        # With a learned prior a pre-set goal the abandon rule would reject at once (the model's way round
+        # known) is no candidate: its strong prior would otherwise win, be abandoned at the next update
+        # and win again.
+        excluded = np.isfinite(bearings) & (off > cfg.reject_angle)
     else:
         # A pre-set goal behind the stick is no candidate: eq. 4's likelihood falls only linearly to 0 at
         # pi, so against the random goal's small delta a near one would win at 120 degrees off, be
         # abandoned at the next update and win again, holding a user who turned from it to it.
-        off = np.abs(wrap_angle(np.arctan2(goals[:, 1] - p[1], goals[:, 0] - p[0]) - phi_star))
         excluded = off > cfg.behind_angle
         if random_goal is not None:
             excluded[0] = False
-    lik = np.where(excluded, 0.0, lik)
+    lik = np.where(excluded, 0.0, _likelihood_of(off))
     if random_goal is not None:
         prior = np.concatenate([[cfg.delta], prior])
     post = lik * prior
@@ -381,6 +390,7 @@ __all__ = [
     "draw_random_goal",
     "likelihood",
     "needs_new_goal",
+    "off_angles",
     "posterior",
     "preset_prior",
     "sample_random_goal",
