@@ -148,3 +148,26 @@ def test_map_command_and_eval_localization_on_aces(shared_data: Path, tmp_path: 
     assert r["matches_accepted"] > 0.9 * (r["scans"] - 1)
     assert r["fallbacks"] == sum(r["fallback_reasons"].values())
     assert main(["eval", "localization", str(log), "--map", str(tmp_path / "missing.yaml")]) == 2
+
+
+def test_the_odometry_drift_model_biases_and_noise() -> None:
+    """The drift of ``eval localization`` and ``ros-sim --odom-drift``: its biases alone give 1% more
+    distance and 0.005 rad of heading per metre; the noise grows with the step; a pose sequence's
+    odometry is its steps chained."""
+    from wheelchair_assist.sim.odometry import OdometryDrift
+
+    rng = np.random.default_rng(0)
+    bias_only = OdometryDrift(trans_noise=0.0, rot_noise=0.0, rot_noise_per_m=0.0)
+    odom = bias_only.step(np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0]), rng)
+    assert odom == pytest.approx([1.01, 0.0, 0.005])
+    assert bias_only.step(odom, np.ones(3), np.ones(3), rng) == pytest.approx(odom)  # no motion, no drift
+    truth = np.column_stack([np.linspace(0.0, 10.0, 101), np.zeros(101), np.zeros(101)])
+    model = OdometryDrift()
+    a = model.odometry(truth, np.random.default_rng(3))
+    b = [truth[0]]
+    r = np.random.default_rng(3)
+    for k in range(1, 101):
+        b.append(model.step(b[-1], truth[k - 1], truth[k], r))
+    assert np.allclose(a, np.array(b)) and np.allclose(a[0], truth[0])
+    # 10 m straight: the heading bias alone turns it by 0.05 rad; the noise is 2% of each 0.1 m step
+    assert 0.0 < abs(a[-1, 2]) < 0.2 and 0.02 < float(np.hypot(*(a[-1, :2] - truth[-1, :2]))) < 1.0

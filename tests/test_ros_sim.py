@@ -111,7 +111,10 @@ def test_ros_sim_says_when_no_node_answers(tmp_path: Path) -> None:
     assert "no node publishes" in err and "use_sim_time" in err
 
 
-def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path) -> None:
+@pytest.mark.parametrize("drift", [None, 0])
+def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path, drift: int | None) -> None:
+    """The node localised by scan-to-map ICP in the scenario's map; ``drift``: the simulated odometry
+    drifts from the true pose (``ros-sim --odom-drift``, eval localization's model), as a real chair's."""
     import threading
 
     import rclpy
@@ -150,7 +153,8 @@ def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path) ->
     report = tmp_path / "report.json"
     node = cli(["ros", "--params", str(params), *ros_args, "-p", "use_sim_time:=true"], DOMAIN)
     try:
-        sim_args = ["ros-sim", "corridor_group", "--rate", "2", "--timeout", "20", "--json", str(report), *ros_args]
+        sim_args = ["ros-sim", "corridor_group", "--rate", "2", "--timeout", "20" if drift is None else "30"]
+        sim_args += ["--json", str(report), *([] if drift is None else ["--odom-drift", str(drift)]), *ros_args]
         _run_sim(sim_args)
     finally:
         code, _, node_err = _stop(node)
@@ -164,18 +168,36 @@ def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path) ->
     # (a short episode: the node's start, which reads the map, weighs more than in the test above)
     assert r["collisions"] == 0 and r["commands"] >= 0.3 * r["steps"], r
 
+    assert len(poses) > 5 and poses[-1].header.frame_id == "map"
+    assert tfs and tfs[-1].header.frame_id == "map" and tfs[-1].child_frame_id == "odom"
+    if drift is not None:
+        _check_drift_corrected(r, poses)
+        return
     # the node matched the scans against the map: corrected poses in the map frame, map -> odom near
     # the identity (the simulated odometry is exact: the correction is all error). Each scan is matched
     # from the odometry at its own stamp, looked up again once that odometry has arrived: matched from
     # the previous odometry message instead, the correction was pulled 0.37-0.57 m off near the corner
     # (the chair's turn over one odometry period); with the look-up, 0.07-0.08 m at worst (README).
-    assert len(poses) > 5 and poses[-1].header.frame_id == "map"
-    assert tfs and tfs[-1].header.frame_id == "map" and tfs[-1].child_frame_id == "odom"
-    drift = [math.hypot(t.transform.translation.x, t.transform.translation.y) for t in tfs]
-    assert max(drift) < 0.25 and float(np.median(drift)) < 0.1, (max(drift), float(np.median(drift)))
+    offsets = [math.hypot(t.transform.translation.x, t.transform.translation.y) for t in tfs]
+    assert max(offsets) < 0.25 and float(np.median(offsets)) < 0.1, (max(offsets), float(np.median(offsets)))
     loc = [s for d in diags for s in d.status if s.name.endswith("localization")]
     assert loc, "no localization status in /diagnostics"
     values = {kv.key: kv.value for kv in loc[-1].values}
     assert values["mode"] == "icp" and float(values["fitness"]) > 0.5
     # the corridor is degenerate (its end beyond the laser's reach): those scans fall back, reported
     assert int(values["matches"]) > 5 and int(values["fallbacks"]) >= 0, (values, r)
+
+
+def _check_drift_corrected(r: dict, poses: list) -> None:  # type: ignore[type-arg]
+    """The node's corrected poses (``localization/pose``) nearer the truth than the drifting odometry at
+    the same instants (the report's trajectory), once the odometry has drifted."""
+    traj = np.asarray(r["trajectory"], dtype=float)
+    assert traj.shape[1] == 7 and r["odom_error_final_m"] > 0.1, r["odom_error_final_m"]
+    t = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in poses])
+    xy = np.array([[p.pose.pose.position.x, p.pose.pose.position.y] for p in poses])
+    k = np.clip(np.searchsorted(traj[:, 0], t), 0, traj.shape[0] - 1)
+    ours = np.hypot(xy[:, 0] - traj[k, 1], xy[:, 1] - traj[k, 2])
+    odom = np.hypot(traj[k, 4] - traj[k, 1], traj[k, 5] - traj[k, 2])
+    late = odom > 0.05  # once the odometry is off by more than the laser's noise and the map's cells
+    print(f"odometry error median {np.median(odom[late]):.3f} m, corrected {np.median(ours[late]):.3f} m")
+    assert late.sum() > 5 and np.median(ours[late]) < 0.5 * np.median(odom[late]), (ours[late], odom[late])

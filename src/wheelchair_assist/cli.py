@@ -939,6 +939,7 @@ def _cmd_ros_sim(args: argparse.Namespace) -> int:
         json_out=None if args.json is None else str(args.json),
         data_dir=None if args.data_dir is None else str(args.data_dir),
         ros_args=args.ros_args,
+        odom_drift=args.odom_drift,
     )
 
 
@@ -991,6 +992,13 @@ def _add_ros_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="write the scenario's walls as a map_server map, exit (with --write-params: node.localization icp)",
     )
     p.add_argument("--policy", default=None, help="with --write-params: the sharing policy")
+    p.add_argument(
+        "--odom-drift",
+        type=int,
+        default=None,
+        metavar="SEED",
+        help="publish odometry that drifts from the true pose (eval localization's seeded model), as wheels do",
+    )
     p.set_defaults(handler=_cmd_ros_sim)
 
 

@@ -35,7 +35,7 @@ import math
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +67,7 @@ from ..perception.mapping import build_grid, map_cells, map_reference
 from ..perception.pipeline import PeoplePerception, rotate_vectors
 from ..perception.scan import LaserScan
 from ..perception.tracking import PeopleTracker
+from ..sim.odometry import OdometryDrift
 from ..social import Person
 
 Report = dict[str, Any]
@@ -729,36 +730,6 @@ def render_map(r: Report) -> str:
         f"map of {r['scans']} scans: {w} x {h} cells of {r['resolution_m']} m, "
         f"{r['occupied_cells']} occupied, {r['free_cells']} free\nwrote {r['yaml']} and {r['image']}"
     )
-
-
-@dataclass(frozen=True)
-class OdometryDrift:
-    """The drift model that turns true poses into odometry (``eval localization``). For each step,
-    the true motion ``(dx, dy, dtheta)`` in the previous pose's frame, of length ``d``, becomes
-    ``dx (1 + scale_bias) + N(0, (trans_noise d)^2)`` (and ``dy`` alike) and
-    ``dtheta + heading_bias d + N(0, (rot_noise |dtheta| + rot_noise_per_m d)^2)``: per-metre and
-    per-radian noise (2% of the distance, 2% of the turn, 0.005 rad per metre), a 1% scale bias and
-    a heading bias of 0.005 rad per metre (one wheel a little larger than the other)."""
-
-    trans_noise: float = 0.02
-    rot_noise: float = 0.02
-    rot_noise_per_m: float = 0.005
-    scale_bias: float = 0.01
-    heading_bias: float = 0.005
-
-    def odometry(self, poses: FloatArray, rng: np.random.Generator) -> FloatArray:
-        """Odometry poses ``(S, 3)`` for true ``poses (S, 3)``, starting at the first true pose."""
-        out = np.zeros_like(poses)
-        out[0] = poses[0]
-        for k in range(1, poses.shape[0]):
-            dx, dy, dth = between(poses[k - 1], poses[k])
-            d = math.hypot(dx, dy)
-            odx = dx * (1.0 + self.scale_bias) + rng.normal(0.0, self.trans_noise * d)
-            ody = dy * (1.0 + self.scale_bias) + rng.normal(0.0, self.trans_noise * d)
-            sd = self.rot_noise * abs(dth) + self.rot_noise_per_m * d
-            odth = dth + self.heading_bias * d + rng.normal(0.0, sd)
-            out[k] = compose(out[k - 1], np.array([odx, ody, odth]))
-        return out
 
 
 def trajectory_errors(est: FloatArray, truth: FloatArray) -> Report:

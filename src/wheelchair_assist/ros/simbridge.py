@@ -39,8 +39,9 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Joy, LaserScan
 
-from ..geometry import FloatArray
+from ..geometry import FloatArray, compose, inverse
 from ..sim import Collision, Encroachment, Episode, World, beam_angles
+from ..sim.odometry import OdometryDrift
 from .convert import joy_message_axes, quaternion_of_yaw, seconds_to_stamp
 from .params import JoyConfig, TopicsConfig
 
@@ -63,6 +64,11 @@ class SimReport:
     commands: int
     steps_without_command: int
     goal_distance: float
+    #: With drifting odometry (``odom_drift``): the odometry's largest and last position error (m) against
+    #: the true pose, and the trajectory, rows ``(t, true x, y, theta, odometry x, y, theta)`` per step.
+    odom_error_max_m: float = 0.0
+    odom_error_final_m: float = 0.0
+    trajectory: tuple[tuple[float, ...], ...] = ()
 
     @property
     def real_time_factor(self) -> float:
@@ -81,6 +87,14 @@ class SimReport:
                 f"{self.commands} commands received; {self.steps_without_command} of {self.steps} steps without a "
                 f"fresh command; {self.goal_distance:.2f} m from the goal",
             ]
+            + (
+                [
+                    f"drifting odometry: {self.odom_error_final_m:.3f} m off at the end, "
+                    f"{self.odom_error_max_m:.3f} m at most"
+                ]
+                if self.trajectory
+                else []
+            )
         )
 
 
@@ -102,6 +116,11 @@ class SimBridge:
 
     ``rate`` is the simulated seconds per wall-clock second (1: real time). Topic names and the joystick
     mapping are the node's (:class:`TopicsConfig`, :class:`JoyConfig`), so both agree by default.
+    ``odom_drift`` makes the published odometry drift from the true pose by that model (seeded by
+    ``drift_seed``), as a real chair's wheels do; the laser still sees from the true pose, and the people
+    (``publish_people``) are published in that drifting odometry frame, as a chair's tracker would give
+    them. The scenario's goals are places of the world: with ``node.localization: icp`` they are in the
+    map, the scenario's own frame.
     """
 
     def __init__(
@@ -121,6 +140,8 @@ class SimBridge:
         laser_frame: str = "laser",
         context: Any = None,
         namespace: str = "",
+        odom_drift: OdometryDrift | None = None,
+        drift_seed: int = 0,
     ) -> None:
         if not (math.isfinite(rate) and rate > 0.0):
             raise ValueError(f"rate must be > 0 (simulated s per wall s), got {rate}")
@@ -166,6 +187,27 @@ class SimBridge:
         lc = world.laser
         self._angles = beam_angles(lc.fov_deg, lc.beams)
         self._laser_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(5)[4])
+        self.odom_drift = odom_drift
+        self.drift_seed = drift_seed
+        self._drift_rng = np.random.default_rng(drift_seed)
+        self._odom = np.zeros(3)  # the odometry's pose (its own frame, starting at the true start pose)
+        self._true_before = np.zeros(3)
+        self._trajectory: list[tuple[float, ...]] = []
+
+    def _advance_odometry(self) -> FloatArray:
+        """The odometry's pose for the chair's newest true pose: the true pose without drift; with it, the
+        last odometry pose moved by the step's motion with the drift's noise and biases."""
+        ep = self.episode
+        if self.odom_drift is None:
+            return np.asarray(ep.pose, dtype=float)
+        if ep.k == 0:
+            self._odom = np.asarray(ep.pose, dtype=float).copy()
+        elif self._trajectory and self._trajectory[-1][0] != ep.t:
+            self._odom = self.odom_drift.step(self._odom, self._true_before, ep.pose, self._drift_rng)
+        if not self._trajectory or self._trajectory[-1][0] != ep.t:
+            self._trajectory.append((float(ep.t), *map(float, ep.pose), *map(float, self._odom)))
+        self._true_before = np.asarray(ep.pose, dtype=float).copy()
+        return self._odom
 
     def _on_cmd(self, msg: Any) -> None:
         twist = msg.twist if self._stamped else msg
@@ -193,7 +235,8 @@ class SimBridge:
         odom = Odometry()
         _stamp(odom, t, world_frame)
         odom.child_frame_id = base_frame
-        odom.pose.pose = _pose(*ep.pose)
+        odom_pose = self._advance_odometry()
+        odom.pose.pose = _pose(*odom_pose)
         odom.twist.twist.linear.x, odom.twist.twist.angular.z = float(ep.v), float(ep.omega)
         self._publish(self.odom_pub, odom)
         if ep.k % ep.scan_every == 0:
@@ -202,7 +245,10 @@ class SimBridge:
             people, _ = ep.visible_people(ep.people.snapshot())
             msg = PoseArray()
             _stamp(msg, t, world_frame)
-            msg.poses = [_pose(p.x, p.y, p.theta) for p in people]
+            # the world in the odometry's frame (the identity without drift)
+            world_in_odom = compose(odom_pose, inverse(np.asarray(ep.pose, dtype=float)))
+            placed = [compose(world_in_odom, np.array([p.x, p.y, p.theta])) for p in people]
+            msg.poses = [_pose(*q) for q in placed]
             self._publish(self.people_pub, msg)
         if self.simulated_user:
             cmd = ep.user.act(ep.pose, ep.dt)
@@ -265,6 +311,8 @@ class SimBridge:
         """Run one episode from ``reset(seed)`` to its end (or ``max_wall_s`` of wall time)."""
         ep = self.episode
         ep.reset(self.seed)
+        self._drift_rng = np.random.default_rng(self.drift_seed)
+        self._trajectory = []
         self._cmd, self._cmd_t, self._commands = (0.0, 0.0), -math.inf, 0
         self._publish_goals()
         exertion: list[float] = []
@@ -300,6 +348,8 @@ class SimBridge:
             self.joy_pub.publish(self._joy(0.0, 0.0, ep.t))
         collisions = [e for e in ep.events if isinstance(e, Collision)]
         goal = self.world.chair_goal
+        traj = np.asarray(self._trajectory, dtype=float).reshape(-1, 7)
+        errors = np.hypot(traj[:, 1] - traj[:, 4], traj[:, 2] - traj[:, 5]) if traj.shape[0] else np.zeros(1)
         return SimReport(
             scenario=self.world.name,
             seed=self.seed,
@@ -315,6 +365,9 @@ class SimBridge:
             commands=self._commands,
             steps_without_command=stale,
             goal_distance=float(math.hypot(ep.pose[0] - goal[0], ep.pose[1] - goal[1])),
+            odom_error_max_m=float(errors.max()),
+            odom_error_final_m=float(errors[-1]),
+            trajectory=tuple(self._trajectory),
         )
 
     def close(self) -> None:
@@ -335,9 +388,11 @@ def run_sim(
     json_out: str | None = None,
     data_dir: str | None = None,
     ros_args: Sequence[str] = (),
+    odom_drift: int | None = None,
 ) -> int:
     """``wheelchair-assist ros-sim``: run one episode over ROS and print its report (exit 1 when no node
-    answered). ``params_path`` is the node's parameter file, for its topics and joystick mapping."""
+    answered). ``params_path`` is the node's parameter file, for its topics and joystick mapping;
+    ``odom_drift`` (a seed) makes the odometry drift by :class:`OdometryDrift`'s model."""
     import rclpy
 
     from ..sim import load_scenario
@@ -362,6 +417,8 @@ def run_sim(
             cmd_vel_stamped=node_config.cmd_vel_stamped,
             world_frame=node_config.world_frame,
             base_frame=node_config.base_frame,
+            odom_drift=None if odom_drift is None else OdometryDrift(),
+            drift_seed=0 if odom_drift is None else odom_drift,
         )
         if not bridge.wait_for_node(wait):
             print(
