@@ -176,3 +176,28 @@ def test_a_preset_goal_behind_the_stick_is_no_candidate() -> None:
     assert posterior(np.zeros(3), 0.0, x_r, preset, off)[1] > 0.0
     with pytest.raises(ConfigError, match="behind_angle"):
         IntentionConfig(behind_angle=4.0)
+
+
+def test_a_turn_on_the_spot_points_the_way_deliberately() -> None:
+    # hall_groups-s1-029 (issue 19): a user turning on the spot to the right (the stick sideways, no
+    # speed) abandoned the near meeting point 80 degrees from the stick by the reject rule, and the
+    # renewal chose it again (80 < behind_angle's 90 degrees); at the next forward push the assistance
+    # steered back to it: 21 s standing and a timeout. Turning on the spot, a pre-set goal more than
+    # reject_angle from the stick is no candidate; the one the stick points at wins.
+    near = np.array([2.0 * math.cos(0.175), 2.0 * math.sin(0.175), 0.0])  # 80 degrees from the stick (+y), 2 m
+    far = np.array([0.13, 2.5, 0.0])  # 3 degrees from it, 2.5 m
+    presets = np.stack([near, far])
+    x_r = np.array([0.0, 2.5, math.pi / 2])
+    phi = math.pi / 2
+    pushed = posterior(np.zeros(3), phi, x_r, presets, CFG)
+    assert np.argmax(pushed) == 1  # driving that way: the near goal wins (its prior), as before
+    turning = posterior(np.zeros(3), phi, x_r, presets, CFG, on_spot=True)
+    assert turning[1] == 0.0 and turning.sum() == pytest.approx(1.0)
+    assert np.argmax(turning) == 2
+    # a goal within reject_angle of the turning stick stays a candidate
+    assert posterior(np.zeros(3), phi, x_r, np.stack([np.array([0.8, 2.0, 0.0]), far]), CFG, on_spot=True)[1] > 0.0
+    # the estimator: a renewal while turning on the spot does not choose the near goal again
+    est = IntentionEstimator(CFG, np.random.default_rng(0))
+    goal = est.update(np.zeros(3), phi, presets, on_spot=True).goal
+    assert goal is not None and not np.allclose(goal, near)
+    assert np.allclose(IntentionEstimator(CFG, np.random.default_rng(0)).update(np.zeros(3), phi, presets).goal, near)

@@ -338,7 +338,9 @@ class Assistant:
                 contours=scene.social.contour_array,
             )
 
-        estimate = self.intention.update(pose, phi_star, checked.preset_goals, is_free)
+        # A turn on the spot (the stick sideways, no speed asked) points the way deliberately (posterior).
+        on_spot = checked.command[0] == 0.0 and checked.command[1] != 0.0
+        estimate = self.intention.update(pose, phi_star, checked.preset_goals, is_free, on_spot)
         for key in ("cap_reached", "none_free"):  # how often the random goal's sector met its cap
             if self.intention.stats[key]:
                 self.rejected[f"goal_{key}"] = self.intention.stats[key]

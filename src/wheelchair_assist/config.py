@@ -210,7 +210,9 @@ class IntentionConfig:
     ``goal_tries`` candidates so that it lies in free space, in a sector widened when blocked up to the
     half-angle ``sector_cap`` (rad) around the joystick direction and no further. A pre-set goal more
     than ``behind_angle`` (rad) from the joystick direction is no candidate: the stick drives the chair
-    away from it (at pi/2 and beyond, following the stick makes the goal farther).
+    away from it (at pi/2 and beyond, following the stick makes the goal farther); while the user turns
+    on the spot (the stick sideways, no speed asked: a deliberate direction) one more than
+    ``reject_angle`` from it is none either (the abandon rule would drop it at once).
     """
 
     r_min: float = 1.5

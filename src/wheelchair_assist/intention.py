@@ -161,13 +161,16 @@ def posterior(
     preset_goals: FloatArray,
     cfg: IntentionConfig,
     model: GoalModel | None = None,
+    on_spot: bool = False,
 ) -> FloatArray:
     """Posterior ``(G,)`` over ``[X_r, X_1..X_n]`` (the random goal first when given), summing to 1.
 
     The random goal's prior is ``delta``; the pre-set goals' prior follows ``cfg.prior``: with
     ``learned`` it is ``model.prior``, the likelihood takes the model's bearings, and a pre-set goal
     whose bearing is more than ``reject_angle`` from the joystick direction gets 0; with the other
-    priors a pre-set goal more than ``behind_angle`` from it gets 0 (the stick drives away from it).
+    priors a pre-set goal more than ``behind_angle`` from it gets 0 (the stick drives away from it), or
+    more than ``reject_angle`` while the user turns on the spot (``on_spot``: the stick sideways, no
+    speed asked, points the way deliberately; a goal the abandon rule would drop at once is none).
     When every product is 0 the random goal (or a uniform choice among the pre-set goals not excluded;
     all zeros when every one is) takes it all.
     """
@@ -198,7 +201,7 @@ def posterior(
         # A pre-set goal behind the stick is no candidate: eq. 4's likelihood falls only linearly to 0 at
         # pi, so against the random goal's small delta a near one would win at 120 degrees off, be
         # abandoned at the next update and win again, holding a user who turned from it to it.
-        excluded = off > cfg.behind_angle
+        excluded = off > (min(cfg.reject_angle, cfg.behind_angle) if on_spot else cfg.behind_angle)
         if random_goal is not None:
             excluded[0] = False
     lik = np.where(excluded, 0.0, _likelihood_of(off))
@@ -294,10 +297,12 @@ class IntentionEstimator:
         phi_star: float | None,
         preset_goals: FloatArray | None = None,
         is_free: FreeSpace | None = None,
+        on_spot: bool = False,
     ) -> IntentionEstimate:
         """Estimate for the chair at ``pose (3,)`` with joystick direction ``phi_star`` (world, rad) or
         ``None`` when the stick is at rest. ``preset_goals`` is ``(n, 3)``; ``is_free`` (optional) keeps
-        random goals out of obstacles (see :func:`sample_random_goal`)."""
+        random goals out of obstacles (see :func:`sample_random_goal`); ``on_spot``: the user turns on the
+        spot (:func:`posterior`)."""
         presets = np.zeros((0, 3)) if preset_goals is None else np.asarray(preset_goals, float).reshape(-1, 3)
         p = np.asarray(pose, dtype=float).reshape(3)
         if phi_star is None or not math.isfinite(phi_star):
@@ -320,18 +325,18 @@ class IntentionEstimator:
                 bearing = way if math.isfinite(way) else bearing
             off = abs(float(wrap_angle(bearing - phi_star)))
         if needs_new_goal(dist, st.d0, self.cfg, off):
-            return self._renew(p, phi_star, presets, is_free)
-        return self._kept(p, phi_star, presets)
+            return self._renew(p, phi_star, presets, is_free, on_spot)
+        return self._kept(p, phi_star, presets, on_spot)
 
     def _renew(
-        self, p: FloatArray, phi_star: float, presets: FloatArray, is_free: FreeSpace | None
+        self, p: FloatArray, phi_star: float, presets: FloatArray, is_free: FreeSpace | None, on_spot: bool = False
     ) -> IntentionEstimate:
         """A new goal: a random goal drawn in the sector, and the posterior over it and the pre-set goals.
         Without a free random goal the pre-set goals compete alone (no goal when there is none)."""
         draw = draw_random_goal(p, phi_star, self.cfg, self.rng, is_free)
         self._count(draw)
         x_r = draw.goal
-        post = posterior(p, phi_star, x_r, presets, self.cfg, self.model)
+        post = posterior(p, phi_star, x_r, presets, self.cfg, self.model, on_spot)
         candidates = presets if x_r is None else np.vstack([x_r[None, :], presets])
         if candidates.shape[0] == 0:
             self.state = IntentionState()
@@ -361,7 +366,7 @@ class IntentionEstimator:
             if draw.goal is None:
                 self.stats["none_free"] += 1
 
-    def _kept(self, p: FloatArray, phi_star: float, presets: FloatArray) -> IntentionEstimate:
+    def _kept(self, p: FloatArray, phi_star: float, presets: FloatArray, on_spot: bool = False) -> IntentionEstimate:
         # Kept goal: its confidence against the other candidates under the current joystick. A kept
         # pre-set goal competes with a virtual random goal at the sector's mid radius (no RNG draw).
         st = self.state
@@ -374,7 +379,7 @@ class IntentionEstimator:
             rival = np.array([p[0] + r_mid * math.cos(phi_star), p[1] + r_mid * math.sin(phi_star), phi_star])
             k = st.preset_index + 1 if 0 <= st.preset_index < presets.shape[0] else -1
         candidates = np.vstack([rival[None, :], presets])
-        post = posterior(p, phi_star, rival, presets, self.cfg, self.model)
+        post = posterior(p, phi_star, rival, presets, self.cfg, self.model, on_spot)
         conf = float(post[k]) if k >= 0 and post.size else 0.0
         self._last = IntentionEstimate(st.goal, conf, candidates, post, st.is_random, renewed=False)
         return self._last
