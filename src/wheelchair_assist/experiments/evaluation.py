@@ -242,12 +242,12 @@ def eval_tracking(
                 continue
             t0 = time.perf_counter()
             scan = LaserScan.from_raw(scan_from_msg(msg, t))
-            d = det.detect(scan)
+            pose = np.zeros(3) if odom is None else compose(_interp_poses(np.array([t]), *odom)[0], mount)
+            use_pose = odom is not None and det.cfg.motion.ego_motion == "pose"
+            d = det.detect(scan, pose if use_pose else None)
             xy, confidence, start = d.candidates()
             axes = d.candidate_axes()
-            pose = np.zeros(3)
             if odom is not None:
-                pose = compose(_interp_poses(np.array([t]), *odom)[0], mount)
                 xy = transform_points(pose, xy)
                 axes = rotate_vectors(float(pose[2]), axes)
             tracks = tracker.update(t, xy, confidence, start, axes, pose[:2])

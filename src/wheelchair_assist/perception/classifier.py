@@ -35,6 +35,7 @@ import numpy as np
 from ..geometry import FloatArray, IntArray
 from ..io.trajectories import DataFormatError
 from .features import FEATURE_NAMES
+from .motion import motion_feature_names
 
 DEFAULT_MODEL = "legs_model.npz"
 
@@ -98,6 +99,13 @@ class TreeEnsemble:
     def segmentation(self) -> str:
         """How the model's scans are split into clusters (:mod:`~.features`; ``"runs"`` when not stored)."""
         return str(self.metadata.get("segmentation", "runs"))
+
+    @property
+    def motion_lags(self) -> tuple[float, ...] | None:
+        """The lags (s) of the displacement features the model takes after the geometric ones
+        (:mod:`~.motion`); ``None``: the geometric features only."""
+        lags = self.metadata.get("motion_lags")
+        return tuple(float(v) for v in lags) if lags else None
 
     @property
     def depth(self) -> int:
@@ -174,8 +182,10 @@ class TreeEnsemble:
             bias, scale = float(meta.pop("bias")), float(meta.pop("scale"))
         except (ValueError, KeyError, TypeError) as exc:
             raise DataFormatError(f"{p}: bad model metadata: {exc}") from None
-        if names != FEATURE_NAMES:
-            raise DataFormatError(f"{p}: the model's features {names} are not this version's {FEATURE_NAMES}")
+        lags = meta.get("motion_lags")
+        want = FEATURE_NAMES + (motion_feature_names(tuple(lags)) if lags else ())
+        if names != want:
+            raise DataFormatError(f"{p}: the model's features {names} are not this version's {want}")
         try:
             return cls(
                 feature=arrays["feature"].astype(np.int64),

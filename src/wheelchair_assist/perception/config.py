@@ -75,6 +75,31 @@ class SegmentationConfig:
 
 
 @dataclass(frozen=True)
+class MotionConfig:
+    """The displacement features (:mod:`~.motion`): for each lag of ``lags`` (s), the earlier scan
+    of the same laser whose age is nearest to it, used when within ``lag_tolerance`` times the lag
+    of it; a gap of more than ``max_gap`` s between two scans starts the history again. ``ego_motion``:
+    how the sensor's motion between scans is known in :class:`~.pipeline.PeoplePerception`:
+    ``"scan_matching"`` (ICP of each scan against the one before; needs nothing else) or
+    ``"pose"`` (the chair pose given with each scan, from odometry or localisation)."""
+
+    lags: tuple[float, ...] = (0.133, 0.267, 0.4)
+    lag_tolerance: float = 0.5
+    max_gap: float = 0.6
+    ego_motion: str = "scan_matching"
+
+    def __post_init__(self) -> None:
+        if not self.lags or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0 for v in self.lags
+        ):
+            raise ConfigError(f"lags must list one or more times > 0 s, got {self.lags!r}", "lags")
+        _pos(self, "max_gap")
+        _unit(self, "lag_tolerance")
+        if self.ego_motion not in ("scan_matching", "pose"):
+            raise ConfigError(f"ego_motion must be scan_matching or pose, got {self.ego_motion!r}", "ego_motion")
+
+
+@dataclass(frozen=True)
 class LegDetectorConfig:
     """Classifying clusters as legs and pairing legs into people.
 
@@ -85,9 +110,11 @@ class LegDetectorConfig:
     classifier's own value (the trained model stores those chosen by cross-validation, see
     ``train_legs``; the hand-tuned rule has 0.5, 0.5 and 0.8); a person threshold below the leg
     threshold acts as the leg threshold.
+    ``motion``: the displacement features, used when the classifier names them (:mod:`~.motion`).
     """
 
     segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
     leg_threshold: float | None = None
     pair_distance: float = 0.55
     person_threshold: float | None = None
@@ -276,6 +303,7 @@ __all__ = [
     "GroupConfig",
     "IcpConfig",
     "LegDetectorConfig",
+    "MotionConfig",
     "PerceptionConfig",
     "SegmentationConfig",
     "TrackerConfig",

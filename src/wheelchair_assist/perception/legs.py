@@ -11,14 +11,15 @@ Positions are in the sensor frame.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..geometry import FloatArray, IntArray
 from .classifier import LegClassifier, default_classifier
-from .config import LegDetectorConfig
+from .config import LegDetectorConfig, MotionConfig
 from .features import Clusters, segment_scan
+from .motion import MotionHistory
 from .scan import LaserScan
 
 
@@ -104,6 +105,10 @@ class LegDetector:
         method = self.cfg.segmentation.method
         #: How scans are split into clusters: the configured method, else the classifier's own.
         self.segmentation: str = method if method is not None else str(getattr(self.classifier, "segmentation", "runs"))
+        lags = getattr(self.classifier, "motion_lags", None)
+        #: The displacement features' settings when the classifier takes them (its lags), else ``None``.
+        self.motion: MotionConfig | None = None if not lags else replace(self.cfg.motion, lags=tuple(lags))
+        self._histories: dict[str, MotionHistory] = {}
 
     def _threshold(self, name: str, fallback: float) -> float:
         v = getattr(self.cfg, name)
@@ -129,10 +134,33 @@ class LegDetector:
         s = scan if self.resample_step is None else scan.resampled(self.resample_step)
         return segment_scan(s, self.cfg.segmentation, self.segmentation)
 
-    def detect(self, scan: LaserScan) -> Detections:
-        """Legs and people in ``scan`` (sensor frame)."""
+    def history(self, frame_id: str) -> MotionHistory | None:
+        """The scan history of the laser ``frame_id`` (``None`` when the classifier takes no motion)."""
+        if self.motion is None:
+            return None
+        if frame_id not in self._histories:
+            self._histories[frame_id] = MotionHistory(self.motion)
+        return self._histories[frame_id]
+
+    def reset(self) -> None:
+        """Forget every laser's scan history."""
+        self._histories.clear()
+
+    def features(self, scan: LaserScan, clusters: Clusters, sensor_pose: FloatArray | None = None) -> FloatArray:
+        """``(C, F)`` what the classifier takes for ``clusters`` (of ``scan``): their geometric features,
+        then, for a classifier that takes them, their displacements (:mod:`~.motion`) from the
+        history of the scan's laser (by its ``frame_id``), which ``scan`` then joins. ``sensor_pose
+        (3,)``: the laser's pose in a fixed frame (odometry); ``None``: scan matching."""
+        hist = self.history(scan.frame_id)
+        if hist is None:
+            return clusters.features
+        return np.hstack([clusters.features, hist.update(scan, clusters, sensor_pose)])
+
+    def detect(self, scan: LaserScan, sensor_pose: FloatArray | None = None) -> Detections:
+        """Legs and people in ``scan`` (sensor frame); ``sensor_pose``: see :meth:`features`. A
+        classifier with displacement features wants every scan of a laser, in time order."""
         clusters = self.segment(scan)
-        prob = self.classifier.leg_probability(clusters.features)
+        prob = self.classifier.leg_probability(self.features(scan, clusters, sensor_pose))
         return assemble(clusters, prob, self.leg_threshold, self.cfg, self.person_threshold, self.single_leg_threshold)
 
 

@@ -44,11 +44,13 @@ class PeoplePerception:
 
     def update(self, scan: LaserScan, chair_pose: FloatArray, t: float | None = None) -> SocialScene:
         """The scene after ``scan`` taken with the chair at ``chair_pose (3,)`` (world) at time ``t``
-        (s; the scan's stamp by default)."""
-        det = self.detector.detect(scan)
+        (s; the scan's stamp by default). The detector's displacement features take the sensor's
+        motion between scans from this pose with ``legs.motion.ego_motion: pose``, else from scan
+        matching (:mod:`~.motion`)."""
+        sensor = compose(np.asarray(chair_pose, dtype=float), scan.sensor_pose)
+        det = self.detector.detect(scan, sensor if self.cfg.legs.motion.ego_motion == "pose" else None)
         self.last = det
         xy, conf, start = det.candidates()
-        sensor = compose(np.asarray(chair_pose, dtype=float), scan.sensor_pose)
         world_xy = transform_points(sensor, xy)
         axes = rotate_vectors(sensor[2], det.candidate_axes())
         time = scan.stamp if t is None else t
@@ -59,6 +61,7 @@ class PeoplePerception:
 
     def reset(self) -> None:
         self.tracker.reset()
+        self.detector.reset()
         self.groups = GroupDetector(self.cfg.groups)
         self.last = None
 

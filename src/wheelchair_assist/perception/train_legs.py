@@ -73,6 +73,7 @@ from .classifier import TreeEnsemble, default_model_path
 from .config import LegDetectorConfig, TrackerConfig
 from .dataset import VALIDATION_PROFILES, LabelledScan, as_seen_by, labelled_recording, match_points, random_profile
 from .features import FEATURE_NAMES, Clusters, segment_scan
+from .motion import MotionHistory, motion_feature_names
 from .legeval import LegScores, labelled_people
 from .legs import assemble
 from .scan import LaserScan
@@ -111,6 +112,7 @@ class Candidate:
     augment: int = 0
     segmentation: str = "runs"
     negatives: str = "margin"
+    motion: bool = False
 
     def __post_init__(self) -> None:
         if self.model not in ("gb", "rf"):
@@ -125,7 +127,8 @@ class Candidate:
     @property
     def label(self) -> str:
         step = "native" if self.resample_deg is None else f"{self.resample_deg:g}deg"
-        return f"{self.model}/{self.features}/{step}/aug{self.augment}/{self.segmentation}/{self.negatives}"
+        label = f"{self.model}/{self.features}/{step}/aug{self.augment}/{self.segmentation}/{self.negatives}"
+        return label + ("/motion" if self.motion else "")
 
     @property
     def resample_rad(self) -> float | None:
@@ -203,14 +206,16 @@ def segment(s: LabelledScan, resample: float | None, cfg: LegDetectorConfig, met
 
 
 def example_rows(
-    s: LabelledScan, cl: Clusters, match: float, negatives: str = "margin"
+    s: LabelledScan, cl: Clusters, match: float, negatives: str = "margin", motion: FloatArray | None = None
 ) -> tuple[FloatArray, np.ndarray]:
     """Training features ``(R, F)`` and labels ``(R,)`` (1 leg, 0 not) of one segmented scan (see the
-    module docstring for which clusters are used)."""
+    module docstring for which clusters are used); ``motion (C, L)``: the clusters' displacement
+    features (:mod:`~.motion`), appended to the geometric ones."""
+    feats = cl.features if motion is None else np.hstack([cl.features, motion])
     if cl.size == 0 or (s.positive and s.labels.shape[0] == 0):
-        return np.zeros((0, len(FEATURE_NAMES))), np.zeros(0, int)
+        return np.zeros((0, feats.shape[1])), np.zeros(0, int)
     if not s.positive:
-        return cl.features, np.zeros(cl.size, int)
+        return feats, np.zeros(cl.size, int)
     c = cl.centroids
     d = np.hypot(*(c[:, None, :] - s.labels[None, :, :]).transpose(2, 0, 1)).min(axis=1)
     leg = d <= match
@@ -221,7 +226,7 @@ def example_rows(
         far = np.abs(np.arctan2(c[:, 1], c[:, 0])) > HARD_NEGATIVE_BEARING
         clutter = far | (np.hypot(*c.T) > HARD_NEGATIVE_RANGE)
     keep = leg | (clutter & clear)
-    return cl.features[keep], leg[keep].astype(int)
+    return feats[keep], leg[keep].astype(int)
 
 
 def _masked(x: FloatArray, cand: Candidate) -> FloatArray:
@@ -231,6 +236,25 @@ def _masked(x: FloatArray, cand: Candidate) -> FloatArray:
         return x
     out = x.copy()
     out[:, drop] = 0.0
+    return out
+
+
+def motion_rows(
+    examples: Sequence[Example], clusters: dict[int, Clusters], variant: int, cfg: LegDetectorConfig
+) -> dict[int, FloatArray]:
+    """The displacement features ``(C, L)`` (:mod:`~.motion`) of each example's clusters
+    (``clusters[id(example)]``) of its ``variant`` (-1: the recorded scan; ``k >= 0``: its validation
+    view ``k``; ``-2 - j``: its training copy ``j``). One history per bag, laser and fold, over its
+    scans in order: a scan's features come from earlier scans of the same recording only, and a fold
+    never from another fold's scans."""
+    runs: dict[tuple[str, str, int], list[Example]] = {}
+    for e in examples:
+        runs.setdefault((e.bag, e.scan.topic, e.fold), []).append(e)
+    out: dict[int, FloatArray] = {}
+    for run in runs.values():
+        history = MotionHistory(cfg.motion)
+        for e in sorted(run, key=lambda e: e.scan.order):
+            out[id(e)] = history.update(_variant(e, variant).scan, clusters[id(e)])
     return out
 
 
@@ -264,8 +288,8 @@ def fit(x: FloatArray, y: np.ndarray, cand: Candidate, hyper: Hyper) -> Any:
     return clf
 
 
-def export(clf: Any, metadata: dict[str, Any]) -> TreeEnsemble:
-    """A fitted random forest or gradient-boosting classifier as a :class:`TreeEnsemble`."""
+def export(clf: Any, metadata: dict[str, Any], names: tuple[str, ...] = FEATURE_NAMES) -> TreeEnsemble:
+    """A fitted random forest or gradient-boosting classifier on the features ``names`` as a :class:`TreeEnsemble`."""
     from sklearn.ensemble import GradientBoostingClassifier
 
     is_gb = isinstance(clf, GradientBoostingClassifier)
@@ -291,11 +315,11 @@ def export(clf: Any, metadata: dict[str, Any]) -> TreeEnsemble:
             val[k, :n] = v[:, 1] / np.maximum(v.sum(axis=1), 1e-12)
     meta = {**metadata, "max_depth": int(max(e.tree_.max_depth for e in ests))}
     if is_gb:
-        x0 = np.zeros((1, len(FEATURE_NAMES)))
+        x0 = np.zeros((1, len(names)))
         lr = float(clf.learning_rate)
         bias = float(clf.decision_function(x0)[0] - lr * sum(float(e.predict(x0)[0]) for e in ests))
-        return TreeEnsemble(feat, thr, left, right, val, "logit", bias, lr, FEATURE_NAMES, meta)
-    return TreeEnsemble(feat, thr, left, right, val, "mean", 0.0, 1.0, FEATURE_NAMES, meta)
+        return TreeEnsemble(feat, thr, left, right, val, "logit", bias, lr, names, meta)
+    return TreeEnsemble(feat, thr, left, right, val, "mean", 0.0, 1.0, names, meta)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -309,26 +333,41 @@ def predict(
 ) -> dict[str, list[Held]]:
     """Leave-one-bag-out predictions of ``cand`` per view (``"recorded"`` and each profile)."""
     step, how = cand.resample_rad, cand.segmentation
-    seg = {id(e): segment(e.scan, step, cfg, how) for e in examples}
-    seg_copies = {id(e): [segment(c, step, cfg, how) for c in e.copies[: cand.augment]] for e in examples}
     names = ["recorded", *(p.name for p in VALIDATION_PROFILES)]
+    # variant -1: the recorded scan, k >= 0: view k, -2 - j: training copy j (as in motion_rows)
+    variants = [-1, *range(len(VALIDATION_PROFILES)), *(-2 - j for j in range(cand.augment))]
+    seg = {v: {id(e): segment(_variant(e, v), step, cfg, how) for e in examples} for v in variants}
+    motion = {v: motion_rows(examples, seg[v], v, cfg) if cand.motion else None for v in variants}
+
+    def features(e: Example, v: int) -> FloatArray:
+        m = motion[v]
+        cl = seg[v][id(e)]
+        return cl.features if m is None else np.hstack([cl.features, m[id(e)]])
+
     views: dict[str, list[Held]] = {n: [] for n in names}
     for k in sorted({e.fold for e in examples}):
         xs, ys = [], []
         for e in examples:
             if e.fold == k:
                 continue
-            for s, cl in [(e.scan, seg[id(e)]), *zip(e.copies[: cand.augment], seg_copies[id(e)], strict=True)]:
-                x, y = example_rows(s, cl, match, cand.negatives)
+            for v in [-1, *(-2 - j for j in range(cand.augment))]:
+                m = motion[v]
+                x, y = example_rows(_variant(e, v), seg[v][id(e)], match, cand.negatives, None if m is None else m[id(e)])
                 xs.append(x)
                 ys.append(y)
         clf = fit(np.concatenate(xs), np.concatenate(ys), cand, hyper)
         for e in (e for e in examples if e.fold == k):
-            for name, s in zip(names, [e.scan, *e.views], strict=True):
-                cl = seg[id(e)] if name == "recorded" else segment(s, step, cfg, how)
-                prob = np.asarray(clf.predict_proba(_masked(cl.features, cand))[:, 1]) if cl.size else np.zeros(0)
-                views[name].append((e, s, cl, prob))
+            for name, v in zip(names, variants, strict=False):
+                cl = seg[v][id(e)]
+                x = features(e, v)
+                prob = np.asarray(clf.predict_proba(_masked(x, cand))[:, 1]) if cl.size else np.zeros(0)
+                views[name].append((e, _variant(e, v), cl, prob))
     return views
+
+
+def _variant(e: Example, v: int) -> LabelledScan:
+    """The example's recorded scan (``v = -1``), validation view ``v >= 0`` or training copy ``-2 - v``."""
+    return e.scan if v == -1 else e.views[v] if v >= 0 else e.copies[-2 - v]
 
 
 def _groups(rows: Sequence[Held]) -> tuple[dict[str, list[Held]], dict[int, list[Held]]]:
@@ -604,8 +643,9 @@ def _evaluate_all(
 
 def _grid(args: argparse.Namespace) -> list[Candidate]:
     steps: list[float | None] = [None if s in ("none", "native") else float(s) for s in args.resample_deg]
-    grid = itertools.product(args.model, args.features, steps, args.augment, args.segmentation, args.negatives)
-    return [Candidate(m, f, r, a, g, n) for m, f, r, a, g, n in grid]
+    motion = [{"none": False, "lags": True}[v] for v in args.motion]
+    grid = itertools.product(args.model, args.features, steps, args.augment, args.segmentation, args.negatives, motion)
+    return [Candidate(m, f, r, a, g, n, mo) for m, f, r, a, g, n, mo in grid]
 
 
 def run_cv(args: argparse.Namespace) -> dict[str, Any]:
@@ -710,9 +750,12 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         raise SystemExit(f"{args.from_cv}: cross-validated on other bags than these")
     examples = read_examples(args.pos, args.neg, args.label_topic, cand.augment, args.seed)
     xs, ys = [], []
-    for e in examples:
-        for s in [e.scan, *e.copies]:
-            x, y = example_rows(s, segment(s, cand.resample_rad, cfg, cand.segmentation), args.match, cand.negatives)
+    for v in [-1, *(-2 - j for j in range(cand.augment))]:
+        seg = {id(e): segment(_variant(e, v), cand.resample_rad, cfg, cand.segmentation) for e in examples}
+        motion = motion_rows(examples, seg, v, cfg) if cand.motion else None
+        for e in examples:
+            m = None if motion is None else motion[id(e)]
+            x, y = example_rows(_variant(e, v), seg[id(e)], args.match, cand.negatives, m)
             xs.append(x)
             ys.append(y)
     x, y = np.concatenate(xs), np.concatenate(ys)
@@ -725,6 +768,7 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         "confirm_confidence": thresholds["confirm_confidence"],
         "resample_deg": cand.resample_deg,
         "segmentation": cand.segmentation,
+        "motion_lags": list(cfg.motion.lags) if cand.motion else None,
         "candidate": asdict(cand),
         "hyper": asdict(hyper),
         "match_m": args.match,
@@ -734,7 +778,8 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
             for name, v in chosen["views"].items()
         },
     }
-    model = export(clf, meta)
+    names = FEATURE_NAMES + (motion_feature_names(cfg.motion.lags) if cand.motion else ())
+    model = export(clf, meta, names)
     xm = _masked(x, cand)
     gap = float(np.abs(model.leg_probability(xm) - clf.predict_proba(xm)[:, 1]).max())
     if gap > 1e-6:
@@ -764,6 +809,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     q.add_argument("--augment", nargs="+", type=int, default=[0], help="other-laser copies per training scan")
     q.add_argument("--segmentation", nargs="+", choices=["euclidean", "runs"], default=["euclidean", "runs"])
     q.add_argument("--negatives", nargs="+", choices=list(NEGATIVES), default=list(NEGATIVES))
+    q.add_argument(
+        "--motion", nargs="+", choices=["none", "lags"], default=["none", "lags"], help="displacement features"
+    )
     q.add_argument("--max-false-people", type=float, default=0.15, help="per people-free scan")
     q.add_argument("--jobs", type=int, default=1, help="candidates evaluated at once (processes)")
     q.add_argument("--json", type=Path, default=None, help="write the report")
