@@ -11,10 +11,11 @@ import pytest
 from perception_helpers import ROOM, synthetic_scan
 from wheelchair_assist.config import ConfigError
 from wheelchair_assist.geometry import compose, inverse, transform_points
+from wheelchair_assist.io import DataFormatError
 from wheelchair_assist.perception import LegDetector, LegDetectorConfig
 from wheelchair_assist.perception.classifier import TreeEnsemble
 from wheelchair_assist.perception.config import MotionConfig
-from wheelchair_assist.perception.features import FEATURE_NAMES, N_FEATURES, segment_scan
+from wheelchair_assist.perception.features import FEATURE_NAMES, N_FEATURES, Clusters, segment_scan
 from wheelchair_assist.perception.motion import (
     DISPLACEMENT_CAP,
     UNKNOWN,
@@ -22,22 +23,23 @@ from wheelchair_assist.perception.motion import (
     cluster_displacement,
     motion_feature_names,
 )
+from wheelchair_assist.perception.scan import LaserScan
 
 CHAIR_LEG = np.array([[2.0, -1.0]])  # a static post (world), radius 3 cm
 WALKER_START = np.array([2.6, 0.6])  # a leg, radius 6 cm, walking away from the origin along x
 
 
-def _scene(k: int, sensor_pose: np.ndarray, step: float = 0.15) -> tuple[np.ndarray, object]:
+def _scene(k: int, sensor_pose: np.ndarray, step: float = 0.15) -> tuple[np.ndarray, LaserScan]:
     """Scan ``k`` from ``sensor_pose`` (world): the room, the post, and the leg moved ``k * step`` m along x."""
-    leg = WALKER_START + [k * step, 0.0]
+    leg = WALKER_START + np.array([k * step, 0.0])
     circles = np.vstack([CHAIR_LEG, leg])
     scan = synthetic_scan(circles, np.array([0.03, 0.06]), ROOM, pose=sensor_pose)
     return leg, replace(scan, stamp=k / 7.5)
 
 
-def _nearest_cluster(clusters: object, world_xy: np.ndarray, sensor_pose: np.ndarray) -> int:
+def _nearest_cluster(clusters: Clusters, world_xy: np.ndarray, sensor_pose: np.ndarray) -> int:
     local = transform_points(inverse(sensor_pose), world_xy[None])[0]
-    return int(np.argmin(np.hypot(*(clusters.centroids - local).T)))  # type: ignore[attr-defined]
+    return int(np.argmin(np.hypot(*(clusters.centroids - local).T)))
 
 
 def test_the_kernel_takes_each_clusters_median_distance_and_caps_it() -> None:
@@ -66,8 +68,8 @@ def test_a_static_post_stays_still_and_a_walking_leg_moves_under_ego_motion(odom
     seen = []
     for k in range(6):
         leg, scan = _scene(k, pose)
-        cl = segment_scan(scan)  # type: ignore[arg-type]
-        f = hist.update(scan, cl, pose if odometry else None)  # type: ignore[arg-type]
+        cl = segment_scan(scan)
+        f = hist.update(scan, cl, pose if odometry else None)
         post, walker = _nearest_cluster(cl, CHAIR_LEG[0], pose), _nearest_cluster(cl, leg, pose)
         seen.append((f[post], f[walker]))
         pose = compose(pose, step)
@@ -86,8 +88,8 @@ def test_a_gap_another_laser_layout_or_a_failed_match_starts_the_history_again()
     hist = MotionHistory(MotionConfig(max_gap=0.5))
     _, s0 = _scene(0, np.zeros(3))
     _, s1 = _scene(1, np.zeros(3))
-    hist.update(s0, segment_scan(s0))  # type: ignore[arg-type]
-    late = replace(s1, stamp=s0.stamp + 0.9)  # type: ignore[attr-defined]
+    hist.update(s0, segment_scan(s0))
+    late = replace(s1, stamp=s0.stamp + 0.9)
     assert (hist.update(late, segment_scan(late)) == UNKNOWN).all()
     nxt = replace(s1, stamp=late.stamp + 0.133)
     assert (hist.update(nxt, segment_scan(nxt))[:, 0] != UNKNOWN).all()
@@ -102,10 +104,8 @@ def test_lags_are_times_so_another_scan_rate_takes_the_nearest_earlier_scan() ->
     # a 10 Hz laser, the leg walking 0.1 m per scan: lags 0.133, 0.267, 0.4 s take the scans 0.1, 0.3, 0.4 s old
     hist = MotionHistory(MotionConfig())
     for k in range(6):
-        leg = WALKER_START + [k * 0.1, 0.0]
-        scan = replace(
-            synthetic_scan(np.vstack([CHAIR_LEG, leg]), np.array([0.03, 0.06]), ROOM), stamp=0.1 * k
-        )
+        leg = WALKER_START + np.array([k * 0.1, 0.0])
+        scan = replace(synthetic_scan(np.vstack([CHAIR_LEG, leg]), np.array([0.03, 0.06]), ROOM), stamp=0.1 * k)
         cl = segment_scan(scan)
         f = hist.update(scan, cl, np.zeros(3))
     walker = _nearest_cluster(cl, leg, np.zeros(3))
@@ -138,13 +138,13 @@ def test_the_detector_keeps_one_history_per_laser_and_finds_the_moving_leg() -> 
     for k in range(3):
         leg, scan = _scene(k, np.zeros(3))
         # a second laser's scans interleaved (another frame): they must not disturb the first one's history
-        other = replace(synthetic_scan(None, None, ROOM), stamp=scan.stamp + 0.01, frame_id="rear")  # type: ignore[attr-defined]
-        d = det.detect(scan)  # type: ignore[arg-type]
+        other = replace(synthetic_scan(None, None, ROOM), stamp=scan.stamp + 0.01, frame_id="rear")
+        d = det.detect(scan)
         det.detect(other)
     assert d.n_legs == 1 and np.hypot(*(d.leg_xy[0] - leg)) < 0.08  # the moving leg, not the post
     assert len(det._histories) == 2
     det.reset()
-    assert det.detect(scan).n_legs == 0  # type: ignore[arg-type]  # no history: nothing has moved yet
+    assert det.detect(scan).n_legs == 0  # no history: nothing has moved yet
 
 
 def test_a_model_with_motion_features_round_trips(tmp_path: Path) -> None:
@@ -166,7 +166,30 @@ def test_a_model_with_motion_features_round_trips(tmp_path: Path) -> None:
     assert back.leg_probability(x) == pytest.approx([0.1, 0.9])
     # a model naming motion features without their lags (or the other way round) is refused
     bad = replace(ens, metadata={})
-    from wheelchair_assist.io import DataFormatError
-
     with pytest.raises(DataFormatError, match="features"):
         TreeEnsemble.load(bad.save(tmp_path / "bad.npz"))
+
+
+def test_training_features_come_from_earlier_scans_of_the_same_run_only() -> None:
+    pytest.importorskip("sklearn")
+    from wheelchair_assist.perception.dataset import LabelledScan
+    from wheelchair_assist.perception.train_legs import Example, motion_rows
+
+    cfg = LegDetectorConfig()
+
+    def examples(last_step: float) -> list[Example]:
+        out = []
+        for k in range(5):
+            _, scan = _scene(k, np.zeros(3), step=last_step if k == 4 else 0.15)
+            s = LabelledScan(scan, np.zeros((0, 2)), "bag", "/scan", k, False)
+            out.append(Example(s, "bag", 0 if k < 3 else 1))  # scans 3 and 4 are another fold
+        return out
+
+    a, b = examples(0.15), examples(0.6)  # the same scans but the last
+    rows = [motion_rows(ex, {id(e): segment_scan(e.scan.scan) for e in ex}, -1, cfg) for ex in (a, b)]
+    fa, fb = ([r[id(e)] for e in ex] for r, ex in zip(rows, (a, b), strict=True))
+    for k in range(4):  # a later scan changes nothing before it
+        assert np.array_equal(fa[k], fb[k])
+    assert (fa[0] == UNKNOWN).all() and (fa[2][:, :2] != UNKNOWN).all()
+    assert (fa[3] == UNKNOWN).all()  # a fold starts its own history: nothing from the fold before
+    assert (fa[4][:, 0] != UNKNOWN).all()

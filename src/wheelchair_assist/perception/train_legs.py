@@ -22,6 +22,12 @@ cluster of a people-free bag is a negative. Legs are weighted so that both class
 With ``augment`` K, each training scan also gives K copies as a random other laser would see it
 (:func:`~.dataset.random_profile`: noise, a shorter range, dropouts, half the beams).
 
+**Motion** (``--motion lags``): each cluster also gets its displacements in the world at the lags
+``--motion-lags`` (s; :mod:`~.motion`), from the earlier scans of the same bag, laser and fold only
+(one history per such run, in scan order, the ego-motion by chained scan-to-scan ICP, as the
+detector does at run time without odometry); the other lasers' views and the training copies get
+theirs from their own earlier views and copies.
+
 **Cross-validation (``cv``).** Fold ``k`` holds out positive bag ``k`` and the ``k``-th sixth (by
 time) of the people-free bag, every laser of it; the model is trained on the rest and scores the
 held-out scans, as recorded and as two other lasers would see them (:data:`~.dataset.VALIDATION_PROFILES`).
@@ -29,7 +35,8 @@ Scores are those of :mod:`~.legeval` (every false leg in a labelled scan counts,
 included; outside the labelled arc, one in front of a still laser's background, something that moved,
 is not scored, and the ``strict_*`` figures count it too). A held-out bag's leg threshold is chosen
 without it: the best mean leg F1 over the other bags' held-out predictions. Every candidate of the
-grid (model family x feature set x angular resampling x augmentation x segmentation x negatives) is
+grid (model family x feature set x angular resampling x augmentation x segmentation x negatives x
+motion) is
 scored so, and the chosen one has the best mean over the views of its mean leg F1.
 
 For the chosen candidate, three thresholds are then chosen, each on the held-out predictions
@@ -70,12 +77,12 @@ import numpy as np
 from ..geometry import FloatArray
 from ..io.rosbag1 import open_bag
 from .classifier import TreeEnsemble, default_model_path
-from .config import LegDetectorConfig, TrackerConfig
+from .config import LegDetectorConfig, MotionConfig, TrackerConfig
 from .dataset import VALIDATION_PROFILES, LabelledScan, as_seen_by, labelled_recording, match_points, random_profile
 from .features import FEATURE_NAMES, Clusters, segment_scan
-from .motion import MotionHistory, motion_feature_names
 from .legeval import LegScores, labelled_people
 from .legs import assemble
+from .motion import MotionHistory, motion_feature_names
 from .scan import LaserScan
 from .tracking import PeopleTracker
 
@@ -352,7 +359,9 @@ def predict(
                 continue
             for v in [-1, *(-2 - j for j in range(cand.augment))]:
                 m = motion[v]
-                x, y = example_rows(_variant(e, v), seg[v][id(e)], match, cand.negatives, None if m is None else m[id(e)])
+                x, y = example_rows(
+                    _variant(e, v), seg[v][id(e)], match, cand.negatives, None if m is None else m[id(e)]
+                )
                 xs.append(x)
                 ys.append(y)
         clf = fit(np.concatenate(xs), np.concatenate(ys), cand, hyper)
@@ -444,6 +453,8 @@ def _brief(sc: LegScores) -> dict[str, Any]:
         "precision": sc.precision,
         "recall": sc.recall,
         "f1": sc.f1,
+        "strict_precision": sc.strict_precision,
+        "strict_f1": sc.strict_f1,
         "people_recall": sc.people_recall,
         "labels": sc.labels,
         "scans": sc.positive_scans,
@@ -474,6 +485,8 @@ def leg_view(rows: Sequence[Held], cfg: LegDetectorConfig) -> dict[str, Any]:
     """Leave-one-bag-out leg figures of one view (people from pairs only, at the leg threshold)."""
     tab = table(rows, cfg, [(t, t, 1.01) for t in LEG_THRESHOLDS])
     per_bag, neg = tab.leave_one_out("f1", None)
+    # the stricter score (transient detections outside the arc count as false), its thresholds chosen by it
+    strict, _ = tab.leave_one_out("strict_f1", None)
     i_all = tab.best("f1", list(tab.bags), list(tab.folds), None)
     curve = []
     for i, (t, _, _) in enumerate(tab.settings):
@@ -493,6 +506,10 @@ def leg_view(rows: Sequence[Held], cfg: LegDetectorConfig) -> dict[str, Any]:
         "bags": per_bag,
         "mean_f1": float(np.mean([v["f1"] for v in per_bag.values()])),
         "min_f1": float(np.min([v["f1"] for v in per_bag.values()])),
+        "strict_bags": {
+            b: {k: v[k] for k in ("setting", "strict_precision", "recall", "strict_f1")} for b, v in strict.items()
+        },
+        "mean_strict_f1": float(np.mean([v["strict_f1"] for v in strict.values()])),
         "false_legs_per_scan": neg.false_legs_per_scan,
         "f1_threshold": tab.settings[i_all][0],
         "curve": curve,
@@ -650,7 +667,7 @@ def _grid(args: argparse.Namespace) -> list[Candidate]:
 
 def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     """The ``cv`` command: every candidate's figures, the chosen one and its thresholds."""
-    cfg = LegDetectorConfig()
+    cfg = LegDetectorConfig(motion=MotionConfig(lags=tuple(args.motion_lags)))
     hyper = Hyper(seed=args.seed)
     cands = _grid(args)
     examples = read_examples(args.pos, args.neg, args.label_topic, max(c.augment for c in cands), args.seed)
@@ -661,7 +678,8 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         others = ", ".join(f"{n} {v['mean_f1']:.3f}" for n, v in r["views"].items() if n != "recorded")
         rec = r["views"]["recorded"]
         print(
-            f"{cand.label:26s} LOBO mean leg F1 {rec['mean_f1']:.3f} (min {rec['min_f1']:.3f}); other lasers: {others}"
+            f"{cand.label:26s} LOBO mean leg F1 {rec['mean_f1']:.3f} (min {rec['min_f1']:.3f}; strict "
+            f"{rec['mean_strict_f1']:.3f}); other lasers: {others}"
         )
         if preds is not None and (best is None or r["score"] > best[0]["score"]):
             best = (r, preds)
@@ -683,6 +701,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "hyper": asdict(hyper),
         "match_m": args.match,
         "max_false_people": args.max_false_people,
+        "motion": asdict(cfg.motion),
         "selection": "best mean over the views of the mean leave-one-bag-out leg F1",
         "candidates": [{k: v for k, v in r.items() if k != "views"} | {"views": _summary(r["views"])} for r in results],
         "chosen": chosen,
@@ -695,7 +714,9 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _summary(views: dict[str, Any]) -> dict[str, Any]:
-    return {n: {k: v for k, v in view.items() if k not in ("curve", "bags")} for n, view in views.items()}
+    return {
+        n: {k: v for k, v in view.items() if k not in ("curve", "bags", "strict_bags")} for n, view in views.items()
+    }
 
 
 def _print_chosen(report: dict[str, Any]) -> None:
@@ -708,10 +729,11 @@ def _print_chosen(report: dict[str, Any]) -> None:
             f"false people per people-free scan {pv['false_people_per_scan']:.3f}"
         )
         for b, sc in v["bags"].items():
-            pb = pv["bags"][b]
+            pb, st = pv["bags"][b], v["strict_bags"][b]
             print(
                 f"    {b:38s} leg thr {sc['setting'][0]:.2f}  P {sc['precision']:.3f}  R {sc['recall']:.3f}  "
-                f"F1 {sc['f1']:.3f} | people found {pb['people_recall']:.3f}, "
+                f"F1 {sc['f1']:.3f} (strict {st['strict_f1']:.3f} at {st['setting'][0]:.2f}) | "
+                f"people found {pb['people_recall']:.3f}, "
                 f"false people/scan {pb['false_people_per_scan']:.3f} ({pb['people_free_scans']} scans)"
             )
     t = report["thresholds"]
@@ -734,7 +756,6 @@ def _sources(args: argparse.Namespace) -> list[dict[str, str]]:
 
 def run_fit(args: argparse.Namespace) -> TreeEnsemble:
     """The ``fit`` command: the chosen candidate trained on every scan."""
-    cfg = LegDetectorConfig()
     hyper = Hyper(seed=args.seed)
     if args.from_cv is None:
         raise SystemExit("fit needs --from-cv CV.json (the report of the cv command)")
@@ -743,6 +764,10 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         chosen = cv["chosen"]
         cand = Candidate(**chosen["candidate"])
         thresholds = {k: float(v) for k, v in cv["thresholds"].items()}
+        motion = cv.get("motion", {})
+        cfg = LegDetectorConfig(
+            motion=MotionConfig(**{**motion, "lags": tuple(motion.get("lags", MotionConfig().lags))})
+        )
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise SystemExit(f"{args.from_cv}: not a cv report: {exc}") from None
     sources = _sources(args)
@@ -774,7 +799,11 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         "match_m": args.match,
         "sources": sources,
         "cross_validated": {
-            name: {"mean_leg_f1": v["mean_f1"], "bags": {b: s["f1"] for b, s in v["bags"].items()}}
+            name: {
+                "mean_leg_f1": v["mean_f1"],
+                "bags": {b: s["f1"] for b, s in v["bags"].items()},
+                "mean_strict_leg_f1": v["mean_strict_f1"],
+            }
             for name, v in chosen["views"].items()
         },
     }
@@ -812,6 +841,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     q.add_argument(
         "--motion", nargs="+", choices=["none", "lags"], default=["none", "lags"], help="displacement features"
     )
+    q.add_argument("--motion-lags", nargs="+", type=float, default=list(MotionConfig().lags), help="their lags (s)")
     q.add_argument("--max-false-people", type=float, default=0.15, help="per people-free scan")
     q.add_argument("--jobs", type=int, default=1, help="candidates evaluated at once (processes)")
     q.add_argument("--json", type=Path, default=None, help="write the report")
