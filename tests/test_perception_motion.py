@@ -193,3 +193,22 @@ def test_training_features_come_from_earlier_scans_of_the_same_run_only() -> Non
     assert (fa[0] == UNKNOWN).all() and (fa[2][:, :2] != UNKNOWN).all()
     assert (fa[3] == UNKNOWN).all()  # a fold starts its own history: nothing from the fold before
     assert (fa[4][:, 0] != UNKNOWN).all()
+
+
+def test_still_labels_are_those_that_stayed_within_5_cm_over_0_4_s() -> None:
+    pytest.importorskip("sklearn")
+    from wheelchair_assist.perception.dataset import LabelledScan
+    from wheelchair_assist.perception.train_legs import Example, label_motion, still_view
+
+    rows = []
+    for k in range(6):
+        _, scan = _scene(k, np.zeros(3))
+        labels = np.array([[1.0, 0.0], [2.0 + 0.1 * k, 1.0]])  # one standing, one walking 0.75 m/s
+        s = LabelledScan(scan, labels, "bag", "/scan", k, True)
+        cl = segment_scan(scan)
+        rows.append((Example(s, "bag", 0), s, cl, np.zeros(cl.size)))
+    d = label_motion(rows)
+    assert np.isnan(d[id(rows[1][1])]).all()  # nothing 0.4 s (+/- 0.2 s) before the second scan
+    assert d[id(rows[5][1])] == pytest.approx([0.0, 0.3])  # 0.4 s before: scan 2
+    v = still_view(rows, LegDetectorConfig(), {"bag": {"setting": [0.5]}})
+    assert v["still_labels"] == v["moving_labels"] == 4 and v["still_recall"] == v["moving_recall"] == 0.0

@@ -533,6 +533,60 @@ def people_view(rows: Sequence[Held], cfg: LegDetectorConfig, leg: float, max_fp
     }
 
 
+#: A label that moved less than this (m) from the nearest label of the scan ``STILL_LAG`` s before is still.
+STILL_DISTANCE = 0.05
+STILL_LAG = 0.4
+
+
+def label_motion(rows: Sequence[Held]) -> dict[int, FloatArray]:
+    """For each positive held-out row (by ``id`` of its scan): ``(K,)`` how far (m) each label lies
+    from the nearest label of the bag's scan nearest to ``STILL_LAG`` s before it (``nan`` without
+    one within half of that)."""
+    out: dict[int, FloatArray] = {}
+    by_bag: dict[str, list[LabelledScan]] = {}
+    for _, s, _, _ in rows:
+        if s.positive:
+            by_bag.setdefault(s.source + s.topic, []).append(s)
+    for scans in by_bag.values():
+        scans.sort(key=lambda s: s.order)
+        t = np.array([s.scan.stamp for s in scans])
+        for k, s in enumerate(scans):
+            d = np.full(s.labels.shape[0], np.nan)
+            j = int(np.argmin(np.abs(t - (t[k] - STILL_LAG))))
+            if j < k and abs(t[k] - t[j] - STILL_LAG) <= 0.5 * STILL_LAG and scans[j].labels.shape[0] and d.size:
+                e = scans[j].labels
+                d = np.hypot(*(s.labels[:, None, :] - e[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+            out[id(s)] = d
+    return out
+
+
+def still_view(rows: Sequence[Held], cfg: LegDetectorConfig, bags: dict[str, Any]) -> dict[str, Any]:
+    """Leg recall of the still labels (moved less than ``STILL_DISTANCE`` m in ``STILL_LAG`` s: a
+    standing person's legs, or a leg in stance) and of the moving ones, each bag at its held-out
+    threshold (``bags``: :func:`leg_view`'s per-bag figures)."""
+    motion = label_motion(rows)
+    found = {"still": 0, "moving": 0}
+    total = {"still": 0, "moving": 0}
+    for e, s, cl, p in rows:
+        if not s.positive or s.labels.shape[0] == 0:
+            continue
+        t = bags[e.bag]["setting"][0]
+        det = assemble(cl, p, t, cfg, t, 1.01)
+        _, ti = match_points(det.leg_xy, s.labels, 0.15)
+        hit = np.zeros(s.labels.shape[0], dtype=bool)
+        hit[ti] = True
+        d = motion[id(s)]
+        for name, m in (("still", d < STILL_DISTANCE), ("moving", d >= STILL_DISTANCE)):
+            found[name] += int((hit & m).sum())
+            total[name] += int(m.sum())
+    return {
+        "still_distance_m": STILL_DISTANCE,
+        "lag_s": STILL_LAG,
+        **{f"{n}_labels": total[n] for n in total},
+        **{f"{n}_recall": found[n] / total[n] if total[n] else 0.0 for n in total},
+    }
+
+
 def tracking_view(rows: Sequence[Held], cfg: LegDetectorConfig, max_fp: float) -> dict[str, Any]:
     """The thresholds for tracking (module docstring): for each leg threshold, the person thresholds
     chosen at it; then the tracker over each held-out recording for each confirmation confidence."""
@@ -686,6 +740,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     assert best is not None
     chosen, preds = best
     tracking = tracking_view(preds["recorded"], cfg, args.max_false_people)
+    still = still_view(preds["recorded"], cfg, chosen["views"]["recorded"]["bags"])
     tc = tracking["chosen"]
     people = {name: people_view(rows, cfg, tc["leg_threshold"], args.max_false_people) for name, rows in preds.items()}
     thresholds = {
@@ -707,6 +762,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "chosen": chosen,
         "people": people,
         "tracking": tracking,
+        "still_legs": still,
         "thresholds": thresholds,
     }
     _print_chosen(report)
@@ -744,6 +800,12 @@ def _print_chosen(report: dict[str, Any]) -> None:
         f"(leg F1 {t['f1_threshold']}); held-out tracking: "
         f"{tr['mean_track_recall']:.3f} of the labelled people, "
         f"{tr['false_tracks_per_people_free_scan']:.3f} confirmed tracks per people-free scan"
+    )
+    st = report["still_legs"]
+    print(
+        f"  leg recall of the still labels (moved < {st['still_distance_m']} m in {st['lag_s']} s): "
+        f"{st['still_recall']:.3f} of {st['still_labels']}; of the moving ones {st['moving_recall']:.3f} "
+        f"of {st['moving_labels']}"
     )
 
 
