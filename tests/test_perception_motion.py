@@ -142,7 +142,7 @@ def test_the_detector_keeps_one_history_per_laser_and_finds_the_moving_leg() -> 
         d = det.detect(scan)
         det.detect(other)
     assert d.n_legs == 1 and np.hypot(*(d.leg_xy[0] - leg)) < 0.08  # the moving leg, not the post
-    assert len(det._histories) == 2
+    assert det.motion_report() == {"scans": 6, "matches": 4, "failed_matches": 0}  # 2 + 2 matches, one per later scan
     det.reset()
     assert det.detect(scan).n_legs == 0  # no history: nothing has moved yet
 

@@ -300,6 +300,7 @@ def eval_tracking(
         "radius_m": radius,
         "frame": "odometry" if odom is not None else "sensor",
         "ms_per_scan": 1000.0 * proc / len(scan_t),
+        "ego_motion": det.motion_report(),
     }
 
 
@@ -312,6 +313,9 @@ def render_tracking(r: Report) -> str:
         ["ms per scan", f"{r['ms_per_scan']:.2f}"],
         ["ground-truth positions / scans", f"{r['ground_truth_positions']} / {r['scans']}"],
     ]
+    ego = r.get("ego_motion")
+    if ego:
+        rows.append(["ego-motion scan matches failed / made", f"{ego['failed_matches']} / {ego['matches']}"])
     return f"tracking ({r['classifier']}, tracks in the {r['frame']} frame)\n" + table(rows, ["measure", "value"])
 
 

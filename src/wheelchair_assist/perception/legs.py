@@ -146,6 +146,18 @@ class LegDetector:
         """Forget every laser's scan history."""
         self._histories.clear()
 
+    def motion_report(self) -> dict[str, int] | None:
+        """The scan histories' counts summed over the lasers (scans, scan matches made and failed;
+        a failed match leaves that scan's displacements unknown), ``None`` without motion features."""
+        if self.motion is None:
+            return None
+        hs = self._histories.values()
+        return {
+            "scans": sum(h.scans for h in hs),
+            "matches": sum(h.matches for h in hs),
+            "failed_matches": sum(h.failed_matches for h in hs),
+        }
+
     def features(self, scan: LaserScan, clusters: Clusters, sensor_pose: FloatArray | None = None) -> FloatArray:
         """``(C, F)`` what the classifier takes for ``clusters`` (of ``scan``): their geometric features,
         then, for a classifier that takes them, their displacements (:mod:`~.motion`) from the
