@@ -212,3 +212,15 @@ def test_still_labels_are_those_that_stayed_within_5_cm_over_0_4_s() -> None:
     assert d[id(rows[5][1])] == pytest.approx([0.0, 0.3])  # 0.4 s before: scan 2
     v = still_view(rows, LegDetectorConfig(), {"bag": {"setting": [0.5]}})
     assert v["still_labels"] == v["moving_labels"] == 4 and v["still_recall"] == v["moving_recall"] == 0.0
+
+
+def test_the_geometric_model_is_shipped_beside_the_default() -> None:
+    from wheelchair_assist.perception import default_classifier, geometric_classifier
+
+    geo, default = geometric_classifier(), default_classifier()
+    assert geo.motion_lags is None and geo.feature_names == FEATURE_NAMES
+    assert default.motion_lags is not None and len(default.feature_names) == N_FEATURES + len(default.motion_lags)
+    # the geometric model needs no history: one scan alone gives the same legs every time
+    det = LegDetector(LegDetectorConfig(), geo)
+    _, scan = _scene(0, np.zeros(3))
+    assert det.motion is None and det.detect(scan).n_legs == det.detect(scan).n_legs

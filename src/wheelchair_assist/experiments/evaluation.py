@@ -48,7 +48,7 @@ from ..io.maps import read_map, write_map
 from ..io.rosbag1 import open_bag, positions_from_msg, read_odometry, scan_from_msg
 from ..io.scans import RawScan
 from ..io.trajectories import DataFormatError, read_groups, read_trajectories
-from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier
+from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, geometric_classifier
 from ..perception.config import (
     GridConfig,
     GroupConfig,
@@ -93,9 +93,12 @@ def write_json(report: Report, path: str | Path | None) -> None:
 
 
 def load_classifier(spec: str) -> tuple[LegClassifier, str]:
-    """``"model"`` (the shipped one), ``"rule"`` (the hand-tuned rule) or a model file path."""
+    """``"model"`` (the shipped one), ``"geometric"`` (the shipped one without displacement
+    features), ``"rule"`` (the hand-tuned rule) or a model file path."""
     if spec == "model":
         return default_classifier(), "model"
+    if spec == "geometric":
+        return geometric_classifier(), "geometric"
     if spec == "rule":
         return HandTunedRule(), "rule"
     return TreeEnsemble.load(spec), str(spec)
@@ -589,6 +592,7 @@ def eval_velocity(
     herr_stand: list[float] = []
     axis_stand: list[float] = []
     seen = total = false_tracks = 0
+    seen_standing = total_standing = 0
     steps = round(seconds / dt)
     proc = 0.0
     for k in range(steps):
@@ -612,6 +616,8 @@ def eval_velocity(
         ti, pi = match_points(txy, pos, radius)
         total += pos.shape[0]
         seen += int(pi.size)
+        total_standing += int((~moving).sum())
+        seen_standing += int((~moving[pi]).sum())
         false_tracks += len(tracks) - int(ti.size)
         for a, b in zip(ti, pi, strict=True):
             tr = tracks[int(a)]
@@ -637,6 +643,8 @@ def eval_velocity(
         "walkers": walkers,
         "standing": standing,
         "found": seen / total if total else 0.0,
+        "found_walking": (seen - seen_standing) / (total - total_standing) if total > total_standing else 0.0,
+        "found_standing": seen_standing / total_standing if total_standing else 0.0,
         "false_tracks_per_scan": false_tracks / steps if steps else 0.0,
         "velocity_error_median_mps": pct(verr, 50),
         "velocity_error_p90_mps": pct(verr, 90),
@@ -656,6 +664,7 @@ def eval_velocity(
 def render_velocity(r: Report) -> str:
     rows = [
         ["people found (truth within 0.5 m of a confirmed track)", f"{r['found']:.3f}"],
+        ["  of them walking / standing", f"{r['found_walking']:.3f} / {r['found_standing']:.3f}"],
         ["false tracks per scan", f"{r['false_tracks_per_scan']:.3f}"],
         [
             "velocity error median / p90 (m/s)",

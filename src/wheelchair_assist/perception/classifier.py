@@ -38,6 +38,9 @@ from .features import FEATURE_NAMES
 from .motion import motion_feature_names
 
 DEFAULT_MODEL = "legs_model.npz"
+#: The previous default, on the geometric features only (no displacement features): it also sees
+#: people standing still, and takes more of the rooms' clutter for legs (README, perception).
+GEOMETRIC_MODEL = "legs_model_geometric.npz"
 
 
 class LegClassifier(Protocol):
@@ -203,14 +206,19 @@ class TreeEnsemble:
             raise DataFormatError(f"{p}: {exc}") from None
 
 
-def default_model_path() -> Path:
-    """Path of the model shipped in the package."""
-    return Path(str(resources.files("wheelchair_assist.perception") / "data" / DEFAULT_MODEL))
+def default_model_path(name: str = DEFAULT_MODEL) -> Path:
+    """Path of the model ``name`` shipped in the package (the default one unless told)."""
+    return Path(str(resources.files("wheelchair_assist.perception") / "data" / name))
 
 
 def default_classifier() -> TreeEnsemble:
     """The shipped leg model (trained on the leg_tracker bags, see ``train_legs``)."""
     return TreeEnsemble.load(default_model_path())
+
+
+def geometric_classifier() -> TreeEnsemble:
+    """The shipped model without displacement features (:data:`GEOMETRIC_MODEL`)."""
+    return TreeEnsemble.load(default_model_path(GEOMETRIC_MODEL))
 
 
 def _col(name: str) -> int:

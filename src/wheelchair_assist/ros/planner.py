@@ -35,6 +35,7 @@ from ..perception import (
     PeopleTracker,
     TreeEnsemble,
     default_classifier,
+    geometric_classifier,
     map_reference,
 )
 from ..perception import LaserScan as CoreScan
@@ -172,6 +173,8 @@ def make_classifier(name: str) -> LegClassifier:
         return HandTunedRule()
     if name == "model":
         return default_classifier()
+    if name == "geometric":
+        return geometric_classifier()
     try:
         return TreeEnsemble.load(name)
     except (OSError, ValueError) as exc:
