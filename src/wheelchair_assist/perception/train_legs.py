@@ -6,7 +6,7 @@ these commands (``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_
 for the six positive bags)::
 
     python -m wheelchair_assist.perception.train_legs cv $P --neg $D/leg_tracker_negative_2.bag \\
-        --json results/legs_cv.json
+        --model gb --features all --jobs 2 --json results/legs_cv.json
     python -m wheelchair_assist.perception.train_legs fit $P --neg $D/leg_tracker_negative_2.bag \\
         --from-cv results/legs_cv.json --out src/wheelchair_assist/perception/data/legs_model.npz
 
