@@ -73,15 +73,14 @@ def test_eval_scanmatch_recasts_a_log_without_true_poses(shared_data: Path, tmp_
 def test_eval_velocity_on_simulated_walkers(tmp_path: Path) -> None:
     args = ["eval", "velocity", "--seconds", "12", "--walkers", "2", "--standing", "1"]
     r = _run(args, tmp_path / "v.json")
-    assert r["found_walking"] > 0.75 and r["matched"] > 100
+    assert r["found"] > 0.6 and r["matched"] > 100 and r["found_standing"] > 0.4
     assert r["velocity_error_median_mps"] < 0.25 and r["velocity_error_p90_mps"] < 0.8
     assert r["heading_error_walking_median_deg"] < 20.0
-    # the default model takes a person who never moves for furniture (its displacement features, README)
-    assert r["found_standing"] < 0.2
-    # the geometry-only model sees them, and the line across their legs (its sign is a guess)
-    geo = _run([*args, "--classifier", "geometric"], tmp_path / "g.json")
-    assert geo["found_standing"] > 0.4 and geo["found"] > 0.6
-    assert geo["facing_line_error_standing_median_deg"] < 20.0
+    assert r["facing_line_error_standing_median_deg"] < 20.0  # the line across the legs; its sign is a guess
+    # the model with displacement features finds the walkers, and takes a person who never moves for furniture
+    moving = _run([*args, "--classifier", "motion"], tmp_path / "m.json")
+    assert moving["found_walking"] > 0.75 and moving["found_standing"] < 0.2
+    assert moving["velocity_error_median_mps"] < 0.25
 
 
 def test_eval_tracking_with_odometry_on_a_synthetic_bag(tmp_path: Path) -> None:

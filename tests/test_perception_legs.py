@@ -16,6 +16,7 @@ from wheelchair_assist.perception import (
     LegDetectorConfig,
     TreeEnsemble,
     default_classifier,
+    motion_classifier,
     pair_legs,
 )
 from wheelchair_assist.perception.dataset import labelled_scans, match_points
@@ -88,9 +89,17 @@ def test_the_shipped_model_and_its_metadata() -> None:
     assert {s["role"] for s in meta["sources"]} == {"pos", "neg"} and len(meta["sources"]) == 7
     assert meta["candidate"]["model"] in ("gb", "rf")
     cv = meta["cross_validated"]["recorded"]
+    assert len(cv["bags"]) == 6 and 0.6 <= cv["mean_leg_f1"] <= 1.0  # leave-one-bag-out (README)
+    assert m.resample_step is None and m.motion_lags is None
+
+
+def test_the_motion_model_and_its_metadata() -> None:
+    m = motion_classifier()
+    meta = m.metadata
+    assert {s["role"] for s in meta["sources"]} == {"pos", "neg"} and len(meta["sources"]) == 7
+    cv = meta["cross_validated"]["recorded"]
     assert len(cv["bags"]) == 6 and 0.85 <= cv["mean_leg_f1"] <= 1.0  # leave-one-bag-out (README)
     assert 0.85 <= cv["mean_strict_leg_f1"] <= cv["mean_leg_f1"]
-    assert m.resample_step is None
     # it takes the displacement features after the geometric ones (perception.motion)
     assert m.motion_lags == (0.133, 0.267, 0.4) and len(m.feature_names) == len(FEATURE_NAMES) + 3
     assert m.segmentation == "euclidean" and meta["candidate"]["motion"] is True

@@ -48,7 +48,7 @@ from ..io.maps import read_map, write_map
 from ..io.rosbag1 import open_bag, positions_from_msg, read_odometry, scan_from_msg
 from ..io.scans import RawScan
 from ..io.trajectories import DataFormatError, read_groups, read_trajectories
-from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, geometric_classifier
+from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, motion_classifier
 from ..perception.config import (
     GridConfig,
     GroupConfig,
@@ -93,12 +93,12 @@ def write_json(report: Report, path: str | Path | None) -> None:
 
 
 def load_classifier(spec: str) -> tuple[LegClassifier, str]:
-    """``"model"`` (the shipped one), ``"geometric"`` (the shipped one without displacement
-    features), ``"rule"`` (the hand-tuned rule) or a model file path."""
+    """``"model"`` (the shipped one), ``"motion"`` (the shipped one with displacement features),
+    ``"rule"`` (the hand-tuned rule) or a model file path."""
     if spec == "model":
         return default_classifier(), "model"
-    if spec == "geometric":
-        return geometric_classifier(), "geometric"
+    if spec == "motion":
+        return motion_classifier(), "motion"
     if spec == "rule":
         return HandTunedRule(), "rule"
     return TreeEnsemble.load(spec), str(spec)

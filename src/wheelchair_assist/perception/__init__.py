@@ -1,9 +1,10 @@
 """Perception from one 2D laser: scans, legs, people tracks, groups, scan matching and maps.
 
 - :class:`LaserScan`: the valid beams of a scan (invalid ranges dropped and counted);
-- :class:`LegDetector`: clusters, features (each scan's geometry and, for the shipped model, each
-  cluster's motion in the world from the laser's recent scans: :mod:`.motion`), a leg classifier (the
-  shipped tree model, or :class:`HandTunedRule`) and legs paired into people;
+- :class:`LegDetector`: clusters, features (each scan's geometry and, for a model that takes them,
+  each cluster's motion in the world from the laser's recent scans: :mod:`.motion`), a leg classifier
+  (the shipped tree model, the one with motion features, or :class:`HandTunedRule`) and legs paired
+  into people;
 - :class:`PeopleTracker`: constant-velocity Kalman tracks with global nearest-neighbour assignment;
 - :func:`detect_groups` / :class:`GroupDetector`: walking groups and F-formations;
 - :func:`match_scans`: point-to-line ICP; :func:`build_grid`: a coarse occupancy grid;
@@ -11,7 +12,7 @@
 - :class:`PeoplePerception`: all of it per scan, giving the social model's scene.
 """
 
-from .classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, geometric_classifier
+from .classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, motion_classifier
 from .config import (
     GridConfig,
     GroupConfig,
@@ -60,10 +61,10 @@ __all__ = [
     "build_grid",
     "default_classifier",
     "detect_groups",
-    "geometric_classifier",
     "map_reference",
     "match_scans",
     "match_to_map",
+    "motion_classifier",
     "pair_legs",
     "segment_scan",
 ]

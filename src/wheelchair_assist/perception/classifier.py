@@ -38,9 +38,9 @@ from .features import FEATURE_NAMES
 from .motion import motion_feature_names
 
 DEFAULT_MODEL = "legs_model.npz"
-#: The previous default, on the geometric features only (no displacement features): it also sees
-#: people standing still, and takes more of the rooms' clutter for legs (README, perception).
-GEOMETRIC_MODEL = "legs_model_geometric.npz"
+#: The model that also takes each cluster's displacements in the world (:mod:`~.motion`): far fewer
+#: of the rooms' clutter taken for legs, but a person standing still is furniture to it (README).
+MOTION_MODEL = "legs_model_motion.npz"
 
 
 class LegClassifier(Protocol):
@@ -216,9 +216,9 @@ def default_classifier() -> TreeEnsemble:
     return TreeEnsemble.load(default_model_path())
 
 
-def geometric_classifier() -> TreeEnsemble:
-    """The shipped model without displacement features (:data:`GEOMETRIC_MODEL`)."""
-    return TreeEnsemble.load(default_model_path(GEOMETRIC_MODEL))
+def motion_classifier() -> TreeEnsemble:
+    """The shipped model with the displacement features (:data:`MOTION_MODEL`)."""
+    return TreeEnsemble.load(default_model_path(MOTION_MODEL))
 
 
 def _col(name: str) -> int:

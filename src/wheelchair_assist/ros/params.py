@@ -136,10 +136,10 @@ class NodeConfig:
       (leg_tracker's ``PersonArray``, with ids; velocities from the tracker); in any frame the transforms
       reach; people older than ``people_timeout`` are forgotten.
     - ``classifier``: the leg classifier of ``perception``: ``model`` (the shipped tree model with its
-      thresholds, the default: the same detector as ``eval`` and ``ros-sim``; it takes each cluster's
-      motion in the world from the scan history, so people standing still from the start are not
-      seen), ``geometric`` (the previous default, on each scan's geometry only: it sees people standing
-      still, and more clutter), ``rule`` (the hand-tuned rule, an option) or a path to an ``.npz`` model.
+      thresholds, the default: the same detector as ``eval`` and ``ros-sim``), ``motion`` (the model
+      that also takes each cluster's motion in the world from the scan history: far less clutter taken
+      for legs, but people standing still are not seen), ``rule`` (the hand-tuned rule, an option) or a
+      path to an ``.npz`` model.
     - ``localization``: ``odom`` (the core works in ``world_frame``, the odometry's) or ``icp``: the chair
       is localised in the map ``map`` (a map_server YAML file) by scan-to-map ICP correcting the
       odometry (in the slow loop), and the core, the people and the markers work in ``map_frame``; the
@@ -218,9 +218,9 @@ class NodeConfig:
             raise ConfigError(f"laser_mount must be finite [x, y, theta], got {list(self.laser_mount)}", "laser_mount")
         if self.people_source not in ("perception", "topic"):
             raise ConfigError(f"people_source must be perception or topic, got {self.people_source!r}", "people_source")
-        if self.classifier not in ("rule", "model", "geometric") and not self.classifier.endswith(".npz"):
+        if self.classifier not in ("rule", "model", "motion") and not self.classifier.endswith(".npz"):
             raise ConfigError(
-                f"classifier must be rule, model, geometric or a path to an .npz model, got {self.classifier!r}",
+                f"classifier must be rule, model, motion or a path to an .npz model, got {self.classifier!r}",
                 "classifier",
             )
         names = planner_names()

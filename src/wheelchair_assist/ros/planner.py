@@ -35,8 +35,8 @@ from ..perception import (
     PeopleTracker,
     TreeEnsemble,
     default_classifier,
-    geometric_classifier,
     map_reference,
+    motion_classifier,
 )
 from ..perception import LaserScan as CoreScan
 from ..perception.localization import MapLocalizer
@@ -173,8 +173,8 @@ def make_classifier(name: str) -> LegClassifier:
         return HandTunedRule()
     if name == "model":
         return default_classifier()
-    if name == "geometric":
-        return geometric_classifier()
+    if name == "motion":
+        return motion_classifier()
     try:
         return TreeEnsemble.load(name)
     except (OSError, ValueError) as exc:
