@@ -1,14 +1,16 @@
 """Train the leg classifier on labelled bags and export it for numpy (needs scikit-learn: the ``learn`` extra).
 
 Two commands. ``cv`` chooses the model and its thresholds by leave-one-bag-out cross-validation;
-``fit`` trains the chosen model on every bag and writes it. The shipped model was made with exactly
-these commands (``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_extracted.bag ...``
-for the six positive bags)::
+``fit`` trains the chosen model on every bag and writes it. The shipped model with displacement
+features (``legs_model_motion.npz``, ``classifier: motion``) was made with exactly these commands
+(``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_extracted.bag ...`` for the six
+positive bags); the default ``legs_model.npz`` by the same two before the displacement features
+existed (its candidate: ``gb/all/native/aug0/runs/margin``)::
 
     python -m wheelchair_assist.perception.train_legs cv $P --neg $D/leg_tracker_negative_2.bag \\
         --model gb --features all --jobs 2 --json results/legs_cv.json
     python -m wheelchair_assist.perception.train_legs fit $P --neg $D/leg_tracker_negative_2.bag \\
-        --from-cv results/legs_cv.json --out src/wheelchair_assist/perception/data/legs_model.npz
+        --from-cv results/legs_cv.json --out src/wheelchair_assist/perception/data/legs_model_motion.npz
 
 **Examples.** A cluster of a positive bag whose centroid is within ``--match`` m of a label is a
 leg. leg_tracker labelled every cluster within +/- 15 degrees and 5 m of its laser
