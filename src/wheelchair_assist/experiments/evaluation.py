@@ -48,7 +48,7 @@ from ..io.maps import read_map, write_map
 from ..io.rosbag1 import open_bag, positions_from_msg, read_odometry, scan_from_msg
 from ..io.scans import RawScan
 from ..io.trajectories import DataFormatError, read_groups, read_trajectories
-from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier
+from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, motion_classifier
 from ..perception.config import (
     GridConfig,
     GroupConfig,
@@ -94,9 +94,12 @@ def write_json(report: Report, path: str | Path | None) -> None:
 
 
 def load_classifier(spec: str) -> tuple[LegClassifier, str]:
-    """``"model"`` (the shipped one), ``"rule"`` (the hand-tuned rule) or a model file path."""
+    """``"model"`` (the shipped one), ``"motion"`` (the shipped one with displacement features),
+    ``"rule"`` (the hand-tuned rule) or a model file path."""
     if spec == "model":
         return default_classifier(), "model"
+    if spec == "motion":
+        return motion_classifier(), "motion"
     if spec == "rule":
         return HandTunedRule(), "rule"
     return TreeEnsemble.load(spec), str(spec)
@@ -243,12 +246,12 @@ def eval_tracking(
                 continue
             t0 = time.perf_counter()
             scan = LaserScan.from_raw(scan_from_msg(msg, t))
-            d = det.detect(scan)
+            pose = np.zeros(3) if odom is None else compose(_interp_poses(np.array([t]), *odom)[0], mount)
+            use_pose = odom is not None and det.cfg.motion.ego_motion == "pose"
+            d = det.detect(scan, pose if use_pose else None)
             xy, confidence, start = d.candidates()
             axes = d.candidate_axes()
-            pose = np.zeros(3)
             if odom is not None:
-                pose = compose(_interp_poses(np.array([t]), *odom)[0], mount)
                 xy = transform_points(pose, xy)
                 axes = rotate_vectors(float(pose[2]), axes)
             tracks = tracker.update(t, xy, confidence, start, axes, pose[:2])
@@ -301,6 +304,7 @@ def eval_tracking(
         "radius_m": radius,
         "frame": "odometry" if odom is not None else "sensor",
         "ms_per_scan": 1000.0 * proc / len(scan_t),
+        "ego_motion": det.motion_report(),
     }
 
 
@@ -313,6 +317,9 @@ def render_tracking(r: Report) -> str:
         ["ms per scan", f"{r['ms_per_scan']:.2f}"],
         ["ground-truth positions / scans", f"{r['ground_truth_positions']} / {r['scans']}"],
     ]
+    ego = r.get("ego_motion")
+    if ego:
+        rows.append(["ego-motion scan matches failed / made", f"{ego['failed_matches']} / {ego['matches']}"])
     return f"tracking ({r['classifier']}, tracks in the {r['frame']} frame)\n" + table(rows, ["measure", "value"])
 
 
@@ -586,6 +593,7 @@ def eval_velocity(
     herr_stand: list[float] = []
     axis_stand: list[float] = []
     seen = total = false_tracks = 0
+    seen_standing = total_standing = 0
     steps = round(seconds / dt)
     proc = 0.0
     for k in range(steps):
@@ -609,6 +617,8 @@ def eval_velocity(
         ti, pi = match_points(txy, pos, radius)
         total += pos.shape[0]
         seen += int(pi.size)
+        total_standing += int((~moving).sum())
+        seen_standing += int((~moving[pi]).sum())
         false_tracks += len(tracks) - int(ti.size)
         for a, b in zip(ti, pi, strict=True):
             tr = tracks[int(a)]
@@ -634,6 +644,8 @@ def eval_velocity(
         "walkers": walkers,
         "standing": standing,
         "found": seen / total if total else 0.0,
+        "found_walking": (seen - seen_standing) / (total - total_standing) if total > total_standing else 0.0,
+        "found_standing": seen_standing / total_standing if total_standing else 0.0,
         "false_tracks_per_scan": false_tracks / steps if steps else 0.0,
         "velocity_error_median_mps": pct(verr, 50),
         "velocity_error_p90_mps": pct(verr, 90),
@@ -653,6 +665,7 @@ def eval_velocity(
 def render_velocity(r: Report) -> str:
     rows = [
         ["people found (truth within 0.5 m of a confirmed track)", f"{r['found']:.3f}"],
+        ["  of them walking / standing", f"{r['found_walking']:.3f} / {r['found_standing']:.3f}"],
         ["false tracks per scan", f"{r['false_tracks_per_scan']:.3f}"],
         [
             "velocity error median / p90 (m/s)",

@@ -35,8 +35,12 @@ import numpy as np
 from ..geometry import FloatArray, IntArray
 from ..io.trajectories import DataFormatError
 from .features import FEATURE_NAMES
+from .motion import motion_feature_names
 
 DEFAULT_MODEL = "legs_model.npz"
+#: The model that also takes each cluster's displacements in the world (:mod:`~.motion`): far fewer
+#: of the rooms' clutter taken for legs, but a person standing still is furniture to it (README).
+MOTION_MODEL = "legs_model_motion.npz"
 
 
 class LegClassifier(Protocol):
@@ -98,6 +102,13 @@ class TreeEnsemble:
     def segmentation(self) -> str:
         """How the model's scans are split into clusters (:mod:`~.features`; ``"runs"`` when not stored)."""
         return str(self.metadata.get("segmentation", "runs"))
+
+    @property
+    def motion_lags(self) -> tuple[float, ...] | None:
+        """The lags (s) of the displacement features the model takes after the geometric ones
+        (:mod:`~.motion`); ``None``: the geometric features only."""
+        lags = self.metadata.get("motion_lags")
+        return tuple(float(v) for v in lags) if lags else None
 
     @property
     def depth(self) -> int:
@@ -174,8 +185,10 @@ class TreeEnsemble:
             bias, scale = float(meta.pop("bias")), float(meta.pop("scale"))
         except (ValueError, KeyError, TypeError) as exc:
             raise DataFormatError(f"{p}: bad model metadata: {exc}") from None
-        if names != FEATURE_NAMES:
-            raise DataFormatError(f"{p}: the model's features {names} are not this version's {FEATURE_NAMES}")
+        lags = meta.get("motion_lags")
+        want = FEATURE_NAMES + (motion_feature_names(tuple(lags)) if lags else ())
+        if names != want:
+            raise DataFormatError(f"{p}: the model's features {names} are not this version's {want}")
         try:
             return cls(
                 feature=arrays["feature"].astype(np.int64),
@@ -193,14 +206,19 @@ class TreeEnsemble:
             raise DataFormatError(f"{p}: {exc}") from None
 
 
-def default_model_path() -> Path:
-    """Path of the model shipped in the package."""
-    return Path(str(resources.files("wheelchair_assist.perception") / "data" / DEFAULT_MODEL))
+def default_model_path(name: str = DEFAULT_MODEL) -> Path:
+    """Path of the model ``name`` shipped in the package (the default one unless told)."""
+    return Path(str(resources.files("wheelchair_assist.perception") / "data" / name))
 
 
 def default_classifier() -> TreeEnsemble:
     """The shipped leg model (trained on the leg_tracker bags, see ``train_legs``)."""
     return TreeEnsemble.load(default_model_path())
+
+
+def motion_classifier() -> TreeEnsemble:
+    """The shipped model with the displacement features (:data:`MOTION_MODEL`)."""
+    return TreeEnsemble.load(default_model_path(MOTION_MODEL))
 
 
 def _col(name: str) -> int:

@@ -1,14 +1,16 @@
 """Train the leg classifier on labelled bags and export it for numpy (needs scikit-learn: the ``learn`` extra).
 
 Two commands. ``cv`` chooses the model and its thresholds by leave-one-bag-out cross-validation;
-``fit`` trains the chosen model on every bag and writes it. The shipped model was made with exactly
-these commands (``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_extracted.bag ...``
-for the six positive bags)::
+``fit`` trains the chosen model on every bag and writes it. The shipped model with displacement
+features (``legs_model_motion.npz``, ``classifier: motion``) was made with exactly these commands
+(``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_extracted.bag ...`` for the six
+positive bags); the default ``legs_model.npz`` by the same two before the displacement features
+existed (its candidate: ``gb/all/native/aug0/runs/margin``)::
 
     python -m wheelchair_assist.perception.train_legs cv $P --neg $D/leg_tracker_negative_2.bag \\
-        --json results/legs_cv.json
+        --model gb --features all --jobs 2 --json results/legs_cv.json
     python -m wheelchair_assist.perception.train_legs fit $P --neg $D/leg_tracker_negative_2.bag \\
-        --from-cv results/legs_cv.json --out src/wheelchair_assist/perception/data/legs_model.npz
+        --from-cv results/legs_cv.json --out src/wheelchair_assist/perception/data/legs_model_motion.npz
 
 **Examples.** A cluster of a positive bag whose centroid is within ``--match`` m of a label is a
 leg. leg_tracker labelled every cluster within +/- 15 degrees and 5 m of its laser
@@ -22,6 +24,12 @@ cluster of a people-free bag is a negative. Legs are weighted so that both class
 With ``augment`` K, each training scan also gives K copies as a random other laser would see it
 (:func:`~.dataset.random_profile`: noise, a shorter range, dropouts, half the beams).
 
+**Motion** (``--motion lags``): each cluster also gets its displacements in the world at the lags
+``--motion-lags`` (s; :mod:`~.motion`), from the earlier scans of the same bag, laser and fold only
+(one history per such run, in scan order, the ego-motion by chained scan-to-scan ICP, as the
+detector does at run time without odometry); the other lasers' views and the training copies get
+theirs from their own earlier views and copies.
+
 **Cross-validation (``cv``).** Fold ``k`` holds out positive bag ``k`` and the ``k``-th sixth (by
 time) of the people-free bag, every laser of it; the model is trained on the rest and scores the
 held-out scans, as recorded and as two other lasers would see them (:data:`~.dataset.VALIDATION_PROFILES`).
@@ -29,7 +37,8 @@ Scores are those of :mod:`~.legeval` (every false leg in a labelled scan counts,
 included; outside the labelled arc, one in front of a still laser's background, something that moved,
 is not scored, and the ``strict_*`` figures count it too). A held-out bag's leg threshold is chosen
 without it: the best mean leg F1 over the other bags' held-out predictions. Every candidate of the
-grid (model family x feature set x angular resampling x augmentation x segmentation x negatives) is
+grid (model family x feature set x angular resampling x augmentation x segmentation x negatives x
+motion) is
 scored so, and the chosen one has the best mean over the views of its mean leg F1.
 
 For the chosen candidate, three thresholds are then chosen, each on the held-out predictions
@@ -70,11 +79,12 @@ import numpy as np
 from ..geometry import FloatArray
 from ..io.rosbag1 import open_bag
 from .classifier import TreeEnsemble, default_model_path
-from .config import LegDetectorConfig, TrackerConfig
+from .config import LegDetectorConfig, MotionConfig, TrackerConfig
 from .dataset import VALIDATION_PROFILES, LabelledScan, as_seen_by, labelled_recording, match_points, random_profile
 from .features import FEATURE_NAMES, Clusters, segment_scan
 from .legeval import LegScores, labelled_people
 from .legs import assemble
+from .motion import MotionHistory, motion_feature_names
 from .scan import LaserScan
 from .tracking import PeopleTracker
 
@@ -111,6 +121,7 @@ class Candidate:
     augment: int = 0
     segmentation: str = "runs"
     negatives: str = "margin"
+    motion: bool = False
 
     def __post_init__(self) -> None:
         if self.model not in ("gb", "rf"):
@@ -125,7 +136,8 @@ class Candidate:
     @property
     def label(self) -> str:
         step = "native" if self.resample_deg is None else f"{self.resample_deg:g}deg"
-        return f"{self.model}/{self.features}/{step}/aug{self.augment}/{self.segmentation}/{self.negatives}"
+        label = f"{self.model}/{self.features}/{step}/aug{self.augment}/{self.segmentation}/{self.negatives}"
+        return label + ("/motion" if self.motion else "")
 
     @property
     def resample_rad(self) -> float | None:
@@ -203,14 +215,16 @@ def segment(s: LabelledScan, resample: float | None, cfg: LegDetectorConfig, met
 
 
 def example_rows(
-    s: LabelledScan, cl: Clusters, match: float, negatives: str = "margin"
+    s: LabelledScan, cl: Clusters, match: float, negatives: str = "margin", motion: FloatArray | None = None
 ) -> tuple[FloatArray, np.ndarray]:
     """Training features ``(R, F)`` and labels ``(R,)`` (1 leg, 0 not) of one segmented scan (see the
-    module docstring for which clusters are used)."""
+    module docstring for which clusters are used); ``motion (C, L)``: the clusters' displacement
+    features (:mod:`~.motion`), appended to the geometric ones."""
+    feats = cl.features if motion is None else np.hstack([cl.features, motion])
     if cl.size == 0 or (s.positive and s.labels.shape[0] == 0):
-        return np.zeros((0, len(FEATURE_NAMES))), np.zeros(0, int)
+        return np.zeros((0, feats.shape[1])), np.zeros(0, int)
     if not s.positive:
-        return cl.features, np.zeros(cl.size, int)
+        return feats, np.zeros(cl.size, int)
     c = cl.centroids
     d = np.hypot(*(c[:, None, :] - s.labels[None, :, :]).transpose(2, 0, 1)).min(axis=1)
     leg = d <= match
@@ -221,7 +235,7 @@ def example_rows(
         far = np.abs(np.arctan2(c[:, 1], c[:, 0])) > HARD_NEGATIVE_BEARING
         clutter = far | (np.hypot(*c.T) > HARD_NEGATIVE_RANGE)
     keep = leg | (clutter & clear)
-    return cl.features[keep], leg[keep].astype(int)
+    return feats[keep], leg[keep].astype(int)
 
 
 def _masked(x: FloatArray, cand: Candidate) -> FloatArray:
@@ -231,6 +245,25 @@ def _masked(x: FloatArray, cand: Candidate) -> FloatArray:
         return x
     out = x.copy()
     out[:, drop] = 0.0
+    return out
+
+
+def motion_rows(
+    examples: Sequence[Example], clusters: dict[int, Clusters], variant: int, cfg: LegDetectorConfig
+) -> dict[int, FloatArray]:
+    """The displacement features ``(C, L)`` (:mod:`~.motion`) of each example's clusters
+    (``clusters[id(example)]``) of its ``variant`` (-1: the recorded scan; ``k >= 0``: its validation
+    view ``k``; ``-2 - j``: its training copy ``j``). One history per bag, laser and fold, over its
+    scans in order: a scan's features come from earlier scans of the same recording only, and a fold
+    never from another fold's scans."""
+    runs: dict[tuple[str, str, int], list[Example]] = {}
+    for e in examples:
+        runs.setdefault((e.bag, e.scan.topic, e.fold), []).append(e)
+    out: dict[int, FloatArray] = {}
+    for run in runs.values():
+        history = MotionHistory(cfg.motion)
+        for e in sorted(run, key=lambda e: e.scan.order):
+            out[id(e)] = history.update(_variant(e, variant).scan, clusters[id(e)])
     return out
 
 
@@ -264,8 +297,8 @@ def fit(x: FloatArray, y: np.ndarray, cand: Candidate, hyper: Hyper) -> Any:
     return clf
 
 
-def export(clf: Any, metadata: dict[str, Any]) -> TreeEnsemble:
-    """A fitted random forest or gradient-boosting classifier as a :class:`TreeEnsemble`."""
+def export(clf: Any, metadata: dict[str, Any], names: tuple[str, ...] = FEATURE_NAMES) -> TreeEnsemble:
+    """A fitted random forest or gradient-boosting classifier on the features ``names`` as a :class:`TreeEnsemble`."""
     from sklearn.ensemble import GradientBoostingClassifier
 
     is_gb = isinstance(clf, GradientBoostingClassifier)
@@ -291,11 +324,11 @@ def export(clf: Any, metadata: dict[str, Any]) -> TreeEnsemble:
             val[k, :n] = v[:, 1] / np.maximum(v.sum(axis=1), 1e-12)
     meta = {**metadata, "max_depth": int(max(e.tree_.max_depth for e in ests))}
     if is_gb:
-        x0 = np.zeros((1, len(FEATURE_NAMES)))
+        x0 = np.zeros((1, len(names)))
         lr = float(clf.learning_rate)
         bias = float(clf.decision_function(x0)[0] - lr * sum(float(e.predict(x0)[0]) for e in ests))
-        return TreeEnsemble(feat, thr, left, right, val, "logit", bias, lr, FEATURE_NAMES, meta)
-    return TreeEnsemble(feat, thr, left, right, val, "mean", 0.0, 1.0, FEATURE_NAMES, meta)
+        return TreeEnsemble(feat, thr, left, right, val, "logit", bias, lr, names, meta)
+    return TreeEnsemble(feat, thr, left, right, val, "mean", 0.0, 1.0, names, meta)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -309,26 +342,43 @@ def predict(
 ) -> dict[str, list[Held]]:
     """Leave-one-bag-out predictions of ``cand`` per view (``"recorded"`` and each profile)."""
     step, how = cand.resample_rad, cand.segmentation
-    seg = {id(e): segment(e.scan, step, cfg, how) for e in examples}
-    seg_copies = {id(e): [segment(c, step, cfg, how) for c in e.copies[: cand.augment]] for e in examples}
     names = ["recorded", *(p.name for p in VALIDATION_PROFILES)]
+    # variant -1: the recorded scan, k >= 0: view k, -2 - j: training copy j (as in motion_rows)
+    variants = [-1, *range(len(VALIDATION_PROFILES)), *(-2 - j for j in range(cand.augment))]
+    seg = {v: {id(e): segment(_variant(e, v), step, cfg, how) for e in examples} for v in variants}
+    motion = {v: motion_rows(examples, seg[v], v, cfg) if cand.motion else None for v in variants}
+
+    def features(e: Example, v: int) -> FloatArray:
+        m = motion[v]
+        cl = seg[v][id(e)]
+        return cl.features if m is None else np.hstack([cl.features, m[id(e)]])
+
     views: dict[str, list[Held]] = {n: [] for n in names}
     for k in sorted({e.fold for e in examples}):
         xs, ys = [], []
         for e in examples:
             if e.fold == k:
                 continue
-            for s, cl in [(e.scan, seg[id(e)]), *zip(e.copies[: cand.augment], seg_copies[id(e)], strict=True)]:
-                x, y = example_rows(s, cl, match, cand.negatives)
+            for v in [-1, *(-2 - j for j in range(cand.augment))]:
+                m = motion[v]
+                x, y = example_rows(
+                    _variant(e, v), seg[v][id(e)], match, cand.negatives, None if m is None else m[id(e)]
+                )
                 xs.append(x)
                 ys.append(y)
         clf = fit(np.concatenate(xs), np.concatenate(ys), cand, hyper)
         for e in (e for e in examples if e.fold == k):
-            for name, s in zip(names, [e.scan, *e.views], strict=True):
-                cl = seg[id(e)] if name == "recorded" else segment(s, step, cfg, how)
-                prob = np.asarray(clf.predict_proba(_masked(cl.features, cand))[:, 1]) if cl.size else np.zeros(0)
-                views[name].append((e, s, cl, prob))
+            for name, v in zip(names, variants, strict=False):
+                cl = seg[v][id(e)]
+                x = features(e, v)
+                prob = np.asarray(clf.predict_proba(_masked(x, cand))[:, 1]) if cl.size else np.zeros(0)
+                views[name].append((e, _variant(e, v), cl, prob))
     return views
+
+
+def _variant(e: Example, v: int) -> LabelledScan:
+    """The example's recorded scan (``v = -1``), validation view ``v >= 0`` or training copy ``-2 - v``."""
+    return e.scan if v == -1 else e.views[v] if v >= 0 else e.copies[-2 - v]
 
 
 def _groups(rows: Sequence[Held]) -> tuple[dict[str, list[Held]], dict[int, list[Held]]]:
@@ -405,6 +455,8 @@ def _brief(sc: LegScores) -> dict[str, Any]:
         "precision": sc.precision,
         "recall": sc.recall,
         "f1": sc.f1,
+        "strict_precision": sc.strict_precision,
+        "strict_f1": sc.strict_f1,
         "people_recall": sc.people_recall,
         "labels": sc.labels,
         "scans": sc.positive_scans,
@@ -435,6 +487,8 @@ def leg_view(rows: Sequence[Held], cfg: LegDetectorConfig) -> dict[str, Any]:
     """Leave-one-bag-out leg figures of one view (people from pairs only, at the leg threshold)."""
     tab = table(rows, cfg, [(t, t, 1.01) for t in LEG_THRESHOLDS])
     per_bag, neg = tab.leave_one_out("f1", None)
+    # the stricter score (transient detections outside the arc count as false), its thresholds chosen by it
+    strict, _ = tab.leave_one_out("strict_f1", None)
     i_all = tab.best("f1", list(tab.bags), list(tab.folds), None)
     curve = []
     for i, (t, _, _) in enumerate(tab.settings):
@@ -454,6 +508,10 @@ def leg_view(rows: Sequence[Held], cfg: LegDetectorConfig) -> dict[str, Any]:
         "bags": per_bag,
         "mean_f1": float(np.mean([v["f1"] for v in per_bag.values()])),
         "min_f1": float(np.min([v["f1"] for v in per_bag.values()])),
+        "strict_bags": {
+            b: {k: v[k] for k in ("setting", "strict_precision", "recall", "strict_f1")} for b, v in strict.items()
+        },
+        "mean_strict_f1": float(np.mean([v["strict_f1"] for v in strict.values()])),
         "false_legs_per_scan": neg.false_legs_per_scan,
         "f1_threshold": tab.settings[i_all][0],
         "curve": curve,
@@ -474,6 +532,60 @@ def people_view(rows: Sequence[Held], cfg: LegDetectorConfig, leg: float, max_fp
         "people_free_scans": neg.negative_scans,
         "person_threshold": tab.settings[i_all][1],
         "single_leg_threshold": tab.settings[i_all][2],
+    }
+
+
+#: A label that moved less than this (m) from the nearest label of the scan ``STILL_LAG`` s before is still.
+STILL_DISTANCE = 0.05
+STILL_LAG = 0.4
+
+
+def label_motion(rows: Sequence[Held]) -> dict[int, FloatArray]:
+    """For each positive held-out row (by ``id`` of its scan): ``(K,)`` how far (m) each label lies
+    from the nearest label of the bag's scan nearest to ``STILL_LAG`` s before it (``nan`` without
+    one within half of that)."""
+    out: dict[int, FloatArray] = {}
+    by_bag: dict[str, list[LabelledScan]] = {}
+    for _, s, _, _ in rows:
+        if s.positive:
+            by_bag.setdefault(s.source + s.topic, []).append(s)
+    for scans in by_bag.values():
+        scans.sort(key=lambda s: s.order)
+        t = np.array([s.scan.stamp for s in scans])
+        for k, s in enumerate(scans):
+            d = np.full(s.labels.shape[0], np.nan)
+            j = int(np.argmin(np.abs(t - (t[k] - STILL_LAG))))
+            if j < k and abs(t[k] - t[j] - STILL_LAG) <= 0.5 * STILL_LAG and scans[j].labels.shape[0] and d.size:
+                e = scans[j].labels
+                d = np.hypot(*(s.labels[:, None, :] - e[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+            out[id(s)] = d
+    return out
+
+
+def still_view(rows: Sequence[Held], cfg: LegDetectorConfig, bags: dict[str, Any]) -> dict[str, Any]:
+    """Leg recall of the still labels (moved less than ``STILL_DISTANCE`` m in ``STILL_LAG`` s: a
+    standing person's legs, or a leg in stance) and of the moving ones, each bag at its held-out
+    threshold (``bags``: :func:`leg_view`'s per-bag figures)."""
+    motion = label_motion(rows)
+    found = {"still": 0, "moving": 0}
+    total = {"still": 0, "moving": 0}
+    for e, s, cl, p in rows:
+        if not s.positive or s.labels.shape[0] == 0:
+            continue
+        t = bags[e.bag]["setting"][0]
+        det = assemble(cl, p, t, cfg, t, 1.01)
+        _, ti = match_points(det.leg_xy, s.labels, 0.15)
+        hit = np.zeros(s.labels.shape[0], dtype=bool)
+        hit[ti] = True
+        d = motion[id(s)]
+        for name, m in (("still", d < STILL_DISTANCE), ("moving", d >= STILL_DISTANCE)):
+            found[name] += int((hit & m).sum())
+            total[name] += int(m.sum())
+    return {
+        "still_distance_m": STILL_DISTANCE,
+        "lag_s": STILL_LAG,
+        **{f"{n}_labels": total[n] for n in total},
+        **{f"{n}_recall": found[n] / total[n] if total[n] else 0.0 for n in total},
     }
 
 
@@ -604,13 +716,14 @@ def _evaluate_all(
 
 def _grid(args: argparse.Namespace) -> list[Candidate]:
     steps: list[float | None] = [None if s in ("none", "native") else float(s) for s in args.resample_deg]
-    grid = itertools.product(args.model, args.features, steps, args.augment, args.segmentation, args.negatives)
-    return [Candidate(m, f, r, a, g, n) for m, f, r, a, g, n in grid]
+    motion = [{"none": False, "lags": True}[v] for v in args.motion]
+    grid = itertools.product(args.model, args.features, steps, args.augment, args.segmentation, args.negatives, motion)
+    return [Candidate(m, f, r, a, g, n, mo) for m, f, r, a, g, n, mo in grid]
 
 
 def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     """The ``cv`` command: every candidate's figures, the chosen one and its thresholds."""
-    cfg = LegDetectorConfig()
+    cfg = LegDetectorConfig(motion=MotionConfig(lags=tuple(args.motion_lags)))
     hyper = Hyper(seed=args.seed)
     cands = _grid(args)
     examples = read_examples(args.pos, args.neg, args.label_topic, max(c.augment for c in cands), args.seed)
@@ -621,13 +734,15 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         others = ", ".join(f"{n} {v['mean_f1']:.3f}" for n, v in r["views"].items() if n != "recorded")
         rec = r["views"]["recorded"]
         print(
-            f"{cand.label:26s} LOBO mean leg F1 {rec['mean_f1']:.3f} (min {rec['min_f1']:.3f}); other lasers: {others}"
+            f"{cand.label:26s} LOBO mean leg F1 {rec['mean_f1']:.3f} (min {rec['min_f1']:.3f}; strict "
+            f"{rec['mean_strict_f1']:.3f}); other lasers: {others}"
         )
         if preds is not None and (best is None or r["score"] > best[0]["score"]):
             best = (r, preds)
     assert best is not None
     chosen, preds = best
     tracking = tracking_view(preds["recorded"], cfg, args.max_false_people)
+    still = still_view(preds["recorded"], cfg, chosen["views"]["recorded"]["bags"])
     tc = tracking["chosen"]
     people = {name: people_view(rows, cfg, tc["leg_threshold"], args.max_false_people) for name, rows in preds.items()}
     thresholds = {
@@ -643,11 +758,13 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "hyper": asdict(hyper),
         "match_m": args.match,
         "max_false_people": args.max_false_people,
+        "motion": asdict(cfg.motion),
         "selection": "best mean over the views of the mean leave-one-bag-out leg F1",
         "candidates": [{k: v for k, v in r.items() if k != "views"} | {"views": _summary(r["views"])} for r in results],
         "chosen": chosen,
         "people": people,
         "tracking": tracking,
+        "still_legs": still,
         "thresholds": thresholds,
     }
     _print_chosen(report)
@@ -655,7 +772,9 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _summary(views: dict[str, Any]) -> dict[str, Any]:
-    return {n: {k: v for k, v in view.items() if k not in ("curve", "bags")} for n, view in views.items()}
+    return {
+        n: {k: v for k, v in view.items() if k not in ("curve", "bags", "strict_bags")} for n, view in views.items()
+    }
 
 
 def _print_chosen(report: dict[str, Any]) -> None:
@@ -668,10 +787,11 @@ def _print_chosen(report: dict[str, Any]) -> None:
             f"false people per people-free scan {pv['false_people_per_scan']:.3f}"
         )
         for b, sc in v["bags"].items():
-            pb = pv["bags"][b]
+            pb, st = pv["bags"][b], v["strict_bags"][b]
             print(
                 f"    {b:38s} leg thr {sc['setting'][0]:.2f}  P {sc['precision']:.3f}  R {sc['recall']:.3f}  "
-                f"F1 {sc['f1']:.3f} | people found {pb['people_recall']:.3f}, "
+                f"F1 {sc['f1']:.3f} (strict {st['strict_f1']:.3f} at {st['setting'][0]:.2f}) | "
+                f"people found {pb['people_recall']:.3f}, "
                 f"false people/scan {pb['false_people_per_scan']:.3f} ({pb['people_free_scans']} scans)"
             )
     t = report["thresholds"]
@@ -682,6 +802,12 @@ def _print_chosen(report: dict[str, Any]) -> None:
         f"(leg F1 {t['f1_threshold']}); held-out tracking: "
         f"{tr['mean_track_recall']:.3f} of the labelled people, "
         f"{tr['false_tracks_per_people_free_scan']:.3f} confirmed tracks per people-free scan"
+    )
+    st = report["still_legs"]
+    print(
+        f"  leg recall of the still labels (moved < {st['still_distance_m']} m in {st['lag_s']} s): "
+        f"{st['still_recall']:.3f} of {st['still_labels']}; of the moving ones {st['moving_recall']:.3f} "
+        f"of {st['moving_labels']}"
     )
 
 
@@ -694,7 +820,6 @@ def _sources(args: argparse.Namespace) -> list[dict[str, str]]:
 
 def run_fit(args: argparse.Namespace) -> TreeEnsemble:
     """The ``fit`` command: the chosen candidate trained on every scan."""
-    cfg = LegDetectorConfig()
     hyper = Hyper(seed=args.seed)
     if args.from_cv is None:
         raise SystemExit("fit needs --from-cv CV.json (the report of the cv command)")
@@ -703,6 +828,10 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         chosen = cv["chosen"]
         cand = Candidate(**chosen["candidate"])
         thresholds = {k: float(v) for k, v in cv["thresholds"].items()}
+        motion = cv.get("motion", {})
+        cfg = LegDetectorConfig(
+            motion=MotionConfig(**{**motion, "lags": tuple(motion.get("lags", MotionConfig().lags))})
+        )
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise SystemExit(f"{args.from_cv}: not a cv report: {exc}") from None
     sources = _sources(args)
@@ -710,9 +839,12 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         raise SystemExit(f"{args.from_cv}: cross-validated on other bags than these")
     examples = read_examples(args.pos, args.neg, args.label_topic, cand.augment, args.seed)
     xs, ys = [], []
-    for e in examples:
-        for s in [e.scan, *e.copies]:
-            x, y = example_rows(s, segment(s, cand.resample_rad, cfg, cand.segmentation), args.match, cand.negatives)
+    for v in [-1, *(-2 - j for j in range(cand.augment))]:
+        seg = {id(e): segment(_variant(e, v), cand.resample_rad, cfg, cand.segmentation) for e in examples}
+        motion = motion_rows(examples, seg, v, cfg) if cand.motion else None
+        for e in examples:
+            m = None if motion is None else motion[id(e)]
+            x, y = example_rows(_variant(e, v), seg[id(e)], args.match, cand.negatives, m)
             xs.append(x)
             ys.append(y)
     x, y = np.concatenate(xs), np.concatenate(ys)
@@ -725,16 +857,22 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         "confirm_confidence": thresholds["confirm_confidence"],
         "resample_deg": cand.resample_deg,
         "segmentation": cand.segmentation,
+        "motion_lags": list(cfg.motion.lags) if cand.motion else None,
         "candidate": asdict(cand),
         "hyper": asdict(hyper),
         "match_m": args.match,
         "sources": sources,
         "cross_validated": {
-            name: {"mean_leg_f1": v["mean_f1"], "bags": {b: s["f1"] for b, s in v["bags"].items()}}
+            name: {
+                "mean_leg_f1": v["mean_f1"],
+                "bags": {b: s["f1"] for b, s in v["bags"].items()},
+                "mean_strict_leg_f1": v["mean_strict_f1"],
+            }
             for name, v in chosen["views"].items()
         },
     }
-    model = export(clf, meta)
+    names = FEATURE_NAMES + (motion_feature_names(cfg.motion.lags) if cand.motion else ())
+    model = export(clf, meta, names)
     xm = _masked(x, cand)
     gap = float(np.abs(model.leg_probability(xm) - clf.predict_proba(xm)[:, 1]).max())
     if gap > 1e-6:
@@ -764,6 +902,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     q.add_argument("--augment", nargs="+", type=int, default=[0], help="other-laser copies per training scan")
     q.add_argument("--segmentation", nargs="+", choices=["euclidean", "runs"], default=["euclidean", "runs"])
     q.add_argument("--negatives", nargs="+", choices=list(NEGATIVES), default=list(NEGATIVES))
+    q.add_argument(
+        "--motion", nargs="+", choices=["none", "lags"], default=["none", "lags"], help="displacement features"
+    )
+    q.add_argument("--motion-lags", nargs="+", type=float, default=list(MotionConfig().lags), help="their lags (s)")
     q.add_argument("--max-false-people", type=float, default=0.15, help="per people-free scan")
     q.add_argument("--jobs", type=int, default=1, help="candidates evaluated at once (processes)")
     q.add_argument("--json", type=Path, default=None, help="write the report")

@@ -36,6 +36,7 @@ from ..perception import (
     TreeEnsemble,
     default_classifier,
     map_reference,
+    motion_classifier,
 )
 from ..perception import LaserScan as CoreScan
 from ..perception.localization import MapLocalizer
@@ -172,6 +173,8 @@ def make_classifier(name: str) -> LegClassifier:
         return HandTunedRule()
     if name == "model":
         return default_classifier()
+    if name == "motion":
+        return motion_classifier()
     try:
         return TreeEnsemble.load(name)
     except (OSError, ValueError) as exc:
