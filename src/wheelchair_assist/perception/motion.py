@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry import FloatArray, IntArray, compose, inverse, transform_points
+from ..geometry import FloatArray, IntArray, between, compose, transform_points
 from .config import IcpConfig, MotionConfig
 from .features import Clusters
 from .icp import Reference, match_scans
@@ -149,7 +149,7 @@ class MotionHistory:
                 if err[i] > self.cfg.lag_tolerance * lag:
                     continue
                 past = self._past[i]
-                rel = compose(inverse(past.pose), now)
+                rel = between(past.pose, now)
                 out[:, k] = cluster_displacement(
                     points, clusters.members, clusters.offsets, past.points, rel, past.tree
                 )

@@ -195,18 +195,16 @@ class SimBridge:
         self._trajectory: list[tuple[float, ...]] = []
 
     def _advance_odometry(self) -> FloatArray:
-        """The odometry's pose for the chair's newest true pose: the true pose without drift; with it, the
-        last odometry pose moved by the step's motion with the drift's noise and biases."""
+        """The odometry's pose for the chair's newest true pose (called once per step): the true pose
+        without drift; with it, the last odometry pose moved by the step's motion with the drift's noise
+        and biases."""
         ep = self.episode
         if self.odom_drift is None:
             return np.asarray(ep.pose, dtype=float)
-        if ep.k == 0:
-            self._odom = np.asarray(ep.pose, dtype=float).copy()
-        elif self._trajectory and self._trajectory[-1][0] != ep.t:
-            self._odom = self.odom_drift.step(self._odom, self._true_before, ep.pose, self._drift_rng)
-        if not self._trajectory or self._trajectory[-1][0] != ep.t:
-            self._trajectory.append((float(ep.t), *map(float, ep.pose), *map(float, self._odom)))
-        self._true_before = np.asarray(ep.pose, dtype=float).copy()
+        true = np.asarray(ep.pose, dtype=float).copy()
+        self._odom = true if ep.k == 0 else self.odom_drift.step(self._odom, self._true_before, true, self._drift_rng)
+        self._trajectory.append((float(ep.t), *map(float, true), *map(float, self._odom)))
+        self._true_before = true
         return self._odom
 
     def _on_cmd(self, msg: Any) -> None:
