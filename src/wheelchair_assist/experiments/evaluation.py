@@ -48,7 +48,14 @@ from ..io.maps import read_map, write_map
 from ..io.rosbag1 import open_bag, positions_from_msg, read_odometry, scan_from_msg
 from ..io.scans import RawScan
 from ..io.trajectories import DataFormatError, read_groups, read_trajectories
-from ..perception.classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, motion_classifier
+from ..perception.classifier import (
+    HandTunedRule,
+    LegClassifier,
+    combined_classifier,
+    default_classifier,
+    motion_classifier,
+)
+from ..perception.classifier import load_classifier as read_classifier
 from ..perception.config import (
     GridConfig,
     GroupConfig,
@@ -100,9 +107,11 @@ def load_classifier(spec: str) -> tuple[LegClassifier, str]:
         return default_classifier(), "model"
     if spec == "motion":
         return motion_classifier(), "motion"
+    if spec == "combined":
+        return combined_classifier(), "combined"
     if spec == "rule":
         return HandTunedRule(), "rule"
-    return TreeEnsemble.load(spec), str(spec)
+    return read_classifier(spec), str(spec)
 
 
 def _sha256(path: Path) -> str:

@@ -12,7 +12,16 @@
 - :class:`PeoplePerception`: all of it per scan, giving the social model's scene.
 """
 
-from .classifier import HandTunedRule, LegClassifier, TreeEnsemble, default_classifier, motion_classifier
+from .classifier import (
+    CombinedClassifier,
+    HandTunedRule,
+    LegClassifier,
+    TreeEnsemble,
+    combined_classifier,
+    default_classifier,
+    load_classifier,
+    motion_classifier,
+)
 from .config import (
     GridConfig,
     GroupConfig,
@@ -35,6 +44,7 @@ from .tracking import PeopleTracker, Track
 __all__ = [
     "FEATURE_NAMES",
     "Clusters",
+    "CombinedClassifier",
     "Detections",
     "GridConfig",
     "GroupConfig",
@@ -59,8 +69,10 @@ __all__ = [
     "TrackerConfig",
     "TreeEnsemble",
     "build_grid",
+    "combined_classifier",
     "default_classifier",
     "detect_groups",
+    "load_classifier",
     "map_reference",
     "match_scans",
     "match_to_map",

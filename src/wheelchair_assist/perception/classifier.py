@@ -35,12 +35,15 @@ import numpy as np
 from ..geometry import FloatArray, IntArray
 from ..io.trajectories import DataFormatError
 from .features import FEATURE_NAMES
-from .motion import motion_feature_names
+from .motion import UNKNOWN, motion_feature_names
 
 DEFAULT_MODEL = "legs_model.npz"
 #: The model that also takes each cluster's displacements in the world (:mod:`~.motion`): far fewer
 #: of the rooms' clutter taken for legs, but a person standing still is furniture to it (README).
 MOTION_MODEL = "legs_model_motion.npz"
+#: The combined model (:class:`CombinedClassifier`): the motion model, or a geometry-only model at a
+#: stricter threshold (a moving leg by its motion, a standing one by its shape).
+COMBINED_MODEL = "legs_model_combined.npz"
 
 
 class LegClassifier(Protocol):
@@ -145,10 +148,8 @@ class TreeEnsemble:
         z = self.bias + self.scale * leaves.sum(axis=1)
         return np.asarray(1.0 / (1.0 + np.exp(-z)))
 
-    def save(self, path: str | Path) -> Path:
-        """Write the model as a compressed ``.npz`` (arrays, plus JSON metadata)."""
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The model as the arrays of its ``.npz`` file (the metadata as JSON in ``meta``)."""
         meta = {
             "combine": self.combine,
             "bias": self.bias,
@@ -156,15 +157,20 @@ class TreeEnsemble:
             "feature_names": list(self.feature_names),
             **self.metadata,
         }
-        np.savez_compressed(
-            p,
-            feature=self.feature.astype(np.int16),
-            threshold=self.threshold.astype(np.float64),
-            left=self.left.astype(np.int32),
-            right=self.right.astype(np.int32),
-            value=self.value.astype(np.float32),
-            meta=np.array(json.dumps(meta)),
-        )
+        return {
+            "feature": self.feature.astype(np.int16),
+            "threshold": self.threshold.astype(np.float64),
+            "left": self.left.astype(np.int32),
+            "right": self.right.astype(np.int32),
+            "value": self.value.astype(np.float32),
+            "meta": np.array(json.dumps(meta)),
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the model as a compressed ``.npz`` (arrays, plus JSON metadata)."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        _savez(p, self.arrays())
         return p
 
     @classmethod
@@ -178,6 +184,15 @@ class TreeEnsemble:
             raise DataFormatError(f"{p}: no such model file") from None
         except (OSError, ValueError, KeyError) as exc:
             raise DataFormatError(f"{p}: not a leg model (.npz with trees): {exc}") from None
+        return cls.from_arrays(arrays, p)
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], source: str | Path) -> TreeEnsemble:
+        """The model from the arrays of :meth:`arrays`; errors name ``source``."""
+        p = source
+        missing = sorted({"feature", "threshold", "left", "right", "value", "meta"} - set(arrays))
+        if missing:
+            raise DataFormatError(f"{p}: not a leg model (.npz with trees): no {', '.join(missing)}")
         try:
             meta = json.loads(str(arrays["meta"]))
             names = tuple(meta.pop("feature_names"))
@@ -206,6 +221,11 @@ class TreeEnsemble:
             raise DataFormatError(f"{p}: {exc}") from None
 
 
+def _savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """``arrays`` into a compressed ``.npz`` at ``path``."""
+    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]  # numpy's stubs type ** as allow_pickle
+
+
 def default_model_path(name: str = DEFAULT_MODEL) -> Path:
     """Path of the model ``name`` shipped in the package (the default one unless told)."""
     return Path(str(resources.files("wheelchair_assist.perception") / "data" / name))
@@ -219,6 +239,145 @@ def default_classifier() -> TreeEnsemble:
 def motion_classifier() -> TreeEnsemble:
     """The shipped model with the displacement features (:data:`MOTION_MODEL`)."""
     return TreeEnsemble.load(default_model_path(MOTION_MODEL))
+
+
+def combined_classifier() -> CombinedClassifier:
+    """The shipped combined model (:data:`COMBINED_MODEL`)."""
+    c = load_classifier(default_model_path(COMBINED_MODEL))
+    if not isinstance(c, CombinedClassifier):
+        raise DataFormatError(f"{default_model_path(COMBINED_MODEL)}: not a combined model")
+    return c
+
+
+def combine_probabilities(
+    geometry: FloatArray, motion: FloatArray, shift: float, known: np.ndarray | None = None
+) -> FloatArray:
+    """``(C,)`` the combined leg probability: the larger of the motion model's ``motion (C,)`` and the
+    geometry model's ``geometry (C,)`` with its log-odds lowered by ``shift`` (>= 0; ``inf``: the
+    motion model alone). A cluster is a leg at threshold ``t`` when the motion model says so at
+    ``t`` or the geometry model at the stricter ``sigmoid(logit(t) + shift)``. ``known (C,)``: where
+    the shift applies (the clusters whose displacements are known); elsewhere it is 0 (``None``:
+    everywhere)."""
+    g = np.clip(np.asarray(geometry, dtype=float), 1e-12, 1.0 - 1e-12)
+    m = np.asarray(motion, dtype=float)
+    if g.shape != m.shape:
+        raise ValueError(f"geometry and motion probabilities differ in shape: {g.shape} and {m.shape}")
+    if not shift >= 0.0:
+        raise ValueError(f"shift must be >= 0, got {shift!r}")
+    s = np.full(g.shape, float(shift)) if known is None else np.where(known, float(shift), 0.0)
+    with np.errstate(over="ignore"):
+        lowered = 1.0 / (1.0 + np.exp(s - np.log(g / (1.0 - g))))
+    return np.asarray(np.maximum(m, lowered))
+
+
+@dataclass(frozen=True, eq=False)
+class CombinedClassifier:
+    """Moving legs from the motion model, standing legs from the geometry model at a stricter
+    threshold (:func:`combine_probabilities`): the features are the motion model's (the geometric
+    ones, then the displacements, :mod:`~.motion`); the geometry model takes the geometric ones.
+    ``shift``: the geometry model's log-odds offset; with ``known_only`` it applies only to the
+    clusters whose displacements are all known (the others: the larger of the two probabilities).
+    Thresholds and the segmentation are in ``metadata`` (as a :class:`TreeEnsemble`'s)."""
+
+    geometry: TreeEnsemble
+    motion: TreeEnsemble
+    shift: float
+    known_only: bool = False
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = len(self.geometry.feature_names)
+        if self.geometry.motion_lags is not None or self.motion.motion_lags is None:
+            raise ValueError("a combined classifier needs a geometry-only model and a model with displacements")
+        if self.motion.feature_names[:n] != self.geometry.feature_names:
+            raise ValueError("the motion model's first features must be the geometry model's")
+        if self.geometry.segmentation != self.motion.segmentation:
+            raise ValueError(
+                f"the two models segment differently: {self.geometry.segmentation} and {self.motion.segmentation}"
+            )
+        if not self.shift >= 0.0:
+            raise ValueError(f"shift must be >= 0, got {self.shift!r}")
+
+    @property
+    def feature_names(self) -> tuple[str, ...]:
+        return self.motion.feature_names
+
+    @property
+    def leg_threshold(self) -> float:
+        return float(self.metadata.get("threshold", 0.5))
+
+    @property
+    def person_threshold(self) -> float:
+        return float(self.metadata.get("person_threshold", self.leg_threshold))
+
+    @property
+    def single_leg_threshold(self) -> float:
+        return float(self.metadata.get("single_leg_threshold", 0.8))
+
+    @property
+    def resample_step(self) -> float | None:
+        return self.motion.resample_step
+
+    @property
+    def segmentation(self) -> str:
+        return self.motion.segmentation
+
+    @property
+    def motion_lags(self) -> tuple[float, ...] | None:
+        return self.motion.motion_lags
+
+    def leg_probability(self, features: FloatArray) -> FloatArray:
+        x = np.asarray(features, dtype=float)
+        if x.shape[0] == 0:
+            return np.zeros(0)
+        n = len(self.geometry.feature_names)
+        known = (x[:, n:] != UNKNOWN).all(axis=1) if self.known_only else None
+        return combine_probabilities(
+            self.geometry.leg_probability(x[:, :n]), self.motion.leg_probability(x), self.shift, known
+        )
+
+    def save(self, path: str | Path) -> Path:
+        """Write both models into one compressed ``.npz`` (each model's arrays under its prefix)."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        arrays: dict[str, np.ndarray] = {}
+        for prefix, model in (("geometry", self.geometry), ("motion", self.motion)):
+            for k, v in model.arrays().items():
+                arrays[f"{prefix}_{k}"] = v
+        meta = {"kind": "combined", "shift": self.shift, "known_only": self.known_only, **self.metadata}
+        _savez(p, {**arrays, "meta": np.array(json.dumps(meta))})
+        return p
+
+
+def load_classifier(path: str | Path) -> TreeEnsemble | CombinedClassifier:
+    """A model file written by :meth:`TreeEnsemble.save` or :meth:`CombinedClassifier.save`."""
+    p = Path(path)
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            files = set(z.files)
+            arrays = {k: z[k] for k in files}
+    except FileNotFoundError:
+        raise DataFormatError(f"{p}: no such model file") from None
+    except (OSError, ValueError) as exc:
+        raise DataFormatError(f"{p}: not a leg model (.npz with trees): {exc}") from None
+    if "geometry_meta" not in files:
+        return TreeEnsemble.from_arrays(arrays, p)
+    try:
+        meta = json.loads(str(arrays["meta"]))
+        shift, known_only = float(meta.pop("shift")), bool(meta.pop("known_only"))
+        meta.pop("kind", None)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise DataFormatError(f"{p}: bad combined-model metadata: {exc}") from None
+    parts = {
+        prefix: TreeEnsemble.from_arrays(
+            {k[len(prefix) + 1 :]: v for k, v in arrays.items() if k.startswith(prefix + "_")}, p
+        )
+        for prefix in ("geometry", "motion")
+    }
+    try:
+        return CombinedClassifier(parts["geometry"], parts["motion"], shift, known_only, meta)
+    except ValueError as exc:
+        raise DataFormatError(f"{p}: {exc}") from None
 
 
 def _col(name: str) -> int:
@@ -270,10 +429,16 @@ class HandTunedRule:
 
 
 __all__ = [
+    "COMBINED_MODEL",
     "DEFAULT_MODEL",
+    "CombinedClassifier",
     "HandTunedRule",
     "LegClassifier",
     "TreeEnsemble",
+    "combine_probabilities",
+    "combined_classifier",
     "default_classifier",
     "default_model_path",
+    "load_classifier",
+    "motion_classifier",
 ]

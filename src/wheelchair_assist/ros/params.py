@@ -218,9 +218,9 @@ class NodeConfig:
             raise ConfigError(f"laser_mount must be finite [x, y, theta], got {list(self.laser_mount)}", "laser_mount")
         if self.people_source not in ("perception", "topic"):
             raise ConfigError(f"people_source must be perception or topic, got {self.people_source!r}", "people_source")
-        if self.classifier not in ("rule", "model", "motion") and not self.classifier.endswith(".npz"):
+        if self.classifier not in ("rule", "model", "motion", "combined") and not self.classifier.endswith(".npz"):
             raise ConfigError(
-                f"classifier must be rule, model, motion or a path to an .npz model, got {self.classifier!r}",
+                f"classifier must be combined, model, motion, rule or a path to an .npz model, got {self.classifier!r}",
                 "classifier",
             )
         names = planner_names()

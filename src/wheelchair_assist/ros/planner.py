@@ -33,8 +33,9 @@ from ..perception import (
     LegClassifier,
     PeoplePerception,
     PeopleTracker,
-    TreeEnsemble,
+    combined_classifier,
     default_classifier,
+    load_classifier,
     map_reference,
     motion_classifier,
 )
@@ -175,8 +176,10 @@ def make_classifier(name: str) -> LegClassifier:
         return default_classifier()
     if name == "motion":
         return motion_classifier()
+    if name == "combined":
+        return combined_classifier()
     try:
-        return TreeEnsemble.load(name)
+        return load_classifier(name)
     except (OSError, ValueError) as exc:
         raise ConfigError(f"node.classifier: cannot load the leg model {name!r}: {exc}", "node.classifier") from None
 
