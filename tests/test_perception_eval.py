@@ -98,7 +98,7 @@ def test_eval_tracking_with_odometry_on_a_synthetic_bag(tmp_path: Path) -> None:
 def test_eval_tracking_on_the_outdoor_bag_start(shared_data: Path, tmp_path: Path) -> None:
     bag = shared_data / "legs" / "leg_tracker_benchmarks_person_following_outdoor_1.bag.zip"
     r = _run(["eval", "tracking", str(bag), "--max-seconds", "25"], tmp_path / "o.json")  # the default detector
-    assert r["ground_truth_positions"] > 150 and r["classifier"] == "model"
+    assert r["ground_truth_positions"] > 150 and r["classifier"] == "combined"
     assert r["recall"] > 0.9 and r["id_switches"] <= 1
     assert r["realtime_factor"] > 10
     rule = _run(["eval", "tracking", str(bag), "--classifier", "rule", "--max-seconds", "25"], tmp_path / "p.json")

@@ -16,6 +16,7 @@ from wheelchair_assist.perception import (
     LegDetectorConfig,
     TreeEnsemble,
     default_classifier,
+    geometry_classifier,
     motion_classifier,
     pair_legs,
 )
@@ -83,7 +84,7 @@ def test_exported_sklearn_models_match_sklearn() -> None:
 
 
 def test_the_shipped_model_and_its_metadata() -> None:
-    m = default_classifier()
+    m = geometry_classifier()
     assert m.n_trees >= 50 and 0.0 < m.leg_threshold < m.person_threshold < 1.0
     meta = m.metadata
     assert {s["role"] for s in meta["sources"]} == {"pos", "neg"} and len(meta["sources"]) == 7

@@ -214,13 +214,13 @@ def test_still_labels_are_those_that_stayed_within_5_cm_over_0_4_s() -> None:
     assert v["still_labels"] == v["moving_labels"] == 4 and v["still_recall"] == v["moving_recall"] == 0.0
 
 
-def test_the_motion_model_is_shipped_beside_the_default() -> None:
-    from wheelchair_assist.perception import default_classifier, motion_classifier
+def test_the_motion_model_is_shipped_beside_the_geometry_model() -> None:
+    from wheelchair_assist.perception import geometry_classifier, motion_classifier
 
-    default, moving = default_classifier(), motion_classifier()
+    default, moving = geometry_classifier(), motion_classifier()
     assert default.motion_lags is None and default.feature_names == FEATURE_NAMES
     assert moving.motion_lags is not None and len(moving.feature_names) == N_FEATURES + len(moving.motion_lags)
-    # the default needs no history: one scan alone gives the same legs every time
+    # the geometry model needs no history: one scan alone gives the same legs every time
     det = LegDetector(LegDetectorConfig(), default)
     _, scan = _scene(0, np.zeros(3))
     assert det.motion is None and det.detect(scan).n_legs == det.detect(scan).n_legs

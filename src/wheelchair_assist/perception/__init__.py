@@ -19,6 +19,7 @@ from .classifier import (
     TreeEnsemble,
     combined_classifier,
     default_classifier,
+    geometry_classifier,
     load_classifier,
     motion_classifier,
 )
@@ -72,6 +73,7 @@ __all__ = [
     "combined_classifier",
     "default_classifier",
     "detect_groups",
+    "geometry_classifier",
     "load_classifier",
     "map_reference",
     "match_scans",

@@ -9,9 +9,12 @@ trees at once, one level per step. Two ways to combine the leaves:
 ``"mean"`` (a random forest: the mean of the leaves' leg fractions) and ``"logit"`` (gradient
 boosting: ``sigmoid(bias + scale * sum of leaf values)``). Samples go left when
 ``float32(x) <= threshold``, as scikit-learn's trees decide, so an exported model gives the same
-numbers without scikit-learn. The package ships one, trained by
-``python -m wheelchair_assist.perception.train_legs`` (see that module); :func:`default_classifier`
-loads it.
+numbers without scikit-learn. The package ships three, trained by
+``python -m wheelchair_assist.perception.train_legs`` and ``train_combined`` (see those modules): the
+geometry-only model (:func:`geometry_classifier`), the model that also takes each cluster's
+displacements (:func:`motion_classifier`) and the default, :class:`CombinedClassifier`, both models
+at once (:func:`default_classifier`): a moving leg found by the motion model, a standing one by the
+geometry model at a stricter threshold.
 
 :class:`HandTunedRule` is the fallback when no model is given: a cluster is a leg when it has 3 to 40
 points, is 5 to 35 cm wide, is not a straight line (RMS line residual >= 4 mm, or a circle radius
@@ -37,13 +40,16 @@ from ..io.trajectories import DataFormatError
 from .features import FEATURE_NAMES
 from .motion import UNKNOWN, motion_feature_names
 
-DEFAULT_MODEL = "legs_model.npz"
+#: The geometry-only model (each scan's geometry): ``classifier: model``.
+GEOMETRY_MODEL = "legs_model.npz"
 #: The model that also takes each cluster's displacements in the world (:mod:`~.motion`): far fewer
 #: of the rooms' clutter taken for legs, but a person standing still is furniture to it (README).
 MOTION_MODEL = "legs_model_motion.npz"
 #: The combined model (:class:`CombinedClassifier`): the motion model, or a geometry-only model at a
 #: stricter threshold (a moving leg by its motion, a standing one by its shape).
 COMBINED_MODEL = "legs_model_combined.npz"
+#: The default detector's model: the combined one (README, "Perception on real data").
+DEFAULT_MODEL = COMBINED_MODEL
 
 
 class LegClassifier(Protocol):
@@ -226,14 +232,19 @@ def _savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
     np.savez_compressed(path, **arrays)  # type: ignore[arg-type]  # numpy's stubs type ** as allow_pickle
 
 
-def default_model_path(name: str = DEFAULT_MODEL) -> Path:
-    """Path of the model ``name`` shipped in the package (the default one unless told)."""
+def default_model_path(name: str = GEOMETRY_MODEL) -> Path:
+    """Path of the model file ``name`` shipped in the package (the geometry-only model's unless told)."""
     return Path(str(resources.files("wheelchair_assist.perception") / "data" / name))
 
 
-def default_classifier() -> TreeEnsemble:
-    """The shipped leg model (trained on the leg_tracker bags, see ``train_legs``)."""
-    return TreeEnsemble.load(default_model_path())
+def default_classifier() -> CombinedClassifier:
+    """The default detector's classifier: the shipped combined model (:func:`combined_classifier`)."""
+    return combined_classifier()
+
+
+def geometry_classifier() -> TreeEnsemble:
+    """The shipped geometry-only model (:data:`GEOMETRY_MODEL`; trained on the leg_tracker bags, see ``train_legs``)."""
+    return TreeEnsemble.load(default_model_path(GEOMETRY_MODEL))
 
 
 def motion_classifier() -> TreeEnsemble:
@@ -431,6 +442,7 @@ class HandTunedRule:
 __all__ = [
     "COMBINED_MODEL",
     "DEFAULT_MODEL",
+    "GEOMETRY_MODEL",
     "CombinedClassifier",
     "HandTunedRule",
     "LegClassifier",
@@ -439,6 +451,7 @@ __all__ = [
     "combined_classifier",
     "default_classifier",
     "default_model_path",
+    "geometry_classifier",
     "load_classifier",
     "motion_classifier",
 ]

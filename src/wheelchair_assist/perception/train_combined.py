@@ -26,7 +26,7 @@ on them.
 chosen rule, shift and thresholds (:meth:`~.classifier.CombinedClassifier.save`). Made with::
 
     python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \\
-        --json results/legs_combined_cv.json
+        --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
     python -m wheelchair_assist.perception.train_combined fit $P --neg $D/leg_tracker_negative_2.bag \\
         --from-cv results/legs_combined_cv.json --out src/wheelchair_assist/perception/data/legs_model_combined.npz
 
@@ -266,6 +266,10 @@ def nested(
 def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     cfg = LegDetectorConfig(motion=MotionConfig(lags=tuple(args.motion_lags)))
     hyper = Hyper(seed=args.seed)
+    shifts = tuple(float(v) for v in args.shifts)
+    if not shifts or any(not v >= 0.0 for v in shifts):
+        raise SystemExit(f"--shifts must be >= 0 (inf: the motion model alone), got {args.shifts}")
+    grid = [st for st in COMBINED if st.shift in shifts]
     t0 = time.perf_counter()
     examples = read_examples(args.pos, args.neg, args.label_topic, 0, args.seed)
     data = prepare(examples, cfg, args.match)
@@ -306,10 +310,11 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "max_false_people": args.max_false_people,
         "motion": asdict(cfg.motion),
         "models": {"geometry": GEOMETRY.label, "motion": MOTION.label},
-        "settings": [asdict(s) for s in COMBINED],
+        "settings": [asdict(s) for s in grid],
         "nested": {},
     }
-    for name, settings in (("combined", COMBINED), ("geometry", SINGLE[:1]), ("motion", SINGLE[1:])):
+    runs = [("combined", grid), *((("geometry", SINGLE[:1]), ("motion", SINGLE[1:])) if args.singles else ())]
+    for name, settings in runs:
         print(f"{name}:", flush=True)
         r = nested(data, outer, inner, settings, cfg, args.max_false_people)
         report["nested"][name] = r
@@ -322,12 +327,12 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         )
     # the shipped setting: the same choice on the six outer folds' predictions
     all_outer = [p for k in folds for p in outer[k]]
-    st, t, v = _choose(data, all_outer, COMBINED, cfg, "f1")
+    st, t, v = _choose(data, all_outer, grid, cfg, "f1")
     rows = held_rows(data, all_outer, st)
     tracking = tracking_view(rows, cfg, args.max_false_people)
     tc = tracking["chosen"]
     curve = []
-    for s in COMBINED:
+    for s in grid:
         tab = table(held_rows(data, all_outer, s), cfg, [(x, x, 1.01) for x in LEG_THRESHOLDS])
         i = tab.best("f1", list(tab.bags), list(tab.folds), None)
         curve.append({**asdict(s), "leg_threshold": tab.settings[i][0], "mean_f1": tab_mean(tab, i, "f1")})
@@ -452,6 +457,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     q.add_argument("--motion-lags", nargs="+", type=float, default=list(MotionConfig().lags), help="their lags (s)")
     q.add_argument("--max-false-people", type=float, default=0.15, help="per people-free scan")
     q.add_argument("--json", type=Path, default=None, help="write the report")
+    q.add_argument(
+        "--shifts", nargs="+", default=[str(v) for v in SHIFTS], help="geometry log-odds offsets (inf: none)"
+    )
+    q.add_argument("--singles", action=argparse.BooleanOptionalAction, default=True, help="score the single models too")
     q.add_argument("--cache", type=Path, default=None, help="held-out predictions: read if there, else written")
     q = sub.add_parser("fit", parents=[common], help="train both models on every bag")
     q.add_argument("--from-cv", type=Path, default=None, help="the cv report")

@@ -34,7 +34,7 @@ from ..perception import (
     PeoplePerception,
     PeopleTracker,
     combined_classifier,
-    default_classifier,
+    geometry_classifier,
     load_classifier,
     map_reference,
     motion_classifier,
@@ -173,7 +173,7 @@ def make_classifier(name: str) -> LegClassifier:
     if name == "rule":
         return HandTunedRule()
     if name == "model":
-        return default_classifier()
+        return geometry_classifier()
     if name == "motion":
         return motion_classifier()
     if name == "combined":
