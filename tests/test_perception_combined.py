@@ -105,3 +105,20 @@ def test_combined_classifier_checks_its_parts(tmp_path: Path) -> None:
         load_classifier(bad)
     with pytest.raises(DataFormatError, match="no such"):
         load_classifier(tmp_path / "missing.npz")
+
+
+def test_the_shipped_default_is_the_combined_model() -> None:
+    """(Its standing and walking people on the simulator's laser: test_perception_eval's velocity test.)"""
+    from wheelchair_assist.perception import LegDetector, default_classifier, motion_classifier
+
+    c = default_classifier()
+    assert isinstance(c, CombinedClassifier) and isinstance(LegDetector().classifier, CombinedClassifier)
+    meta = c.metadata
+    assert c.shift == 0.5 and c.known_only and c.segmentation == "euclidean" and c.motion_lags == LAGS
+    assert (c.leg_threshold, c.person_threshold, c.single_leg_threshold) == (0.2, 0.7, 0.99)
+    cv = meta["cross_validated"]["combined"]  # nested leave-one-bag-out (README)
+    assert len(cv["bags"]) == 6 and cv["nested_mean_leg_f1"] >= 0.85 and cv["false_people_per_scan"] <= 0.2
+    assert {s["role"] for s in meta["sources"]} == {"pos", "neg"} and len(meta["sources"]) == 7
+    # its motion part is the shipped motion model, tree for tree
+    m = motion_classifier()
+    assert np.array_equal(c.motion.threshold, m.threshold) and np.array_equal(c.motion.feature, m.feature)

@@ -22,15 +22,25 @@ sixth. The single models are scored by the same nesting (``shift`` ``inf``: the 
 the six outer folds' predictions, its thresholds for tracking by :func:`~.train_legs.tracking_view`
 on them.
 
+**The shifts** (``--shifts``, default :data:`SHIFTS`): over the full grid the nesting chose shifts
+of 3-5 (mean F1 0.900) and lost the simulator's standing people (4% found; the bags' people walk), so
+the shipped model was chosen within ``--shifts 0 0.5``: the largest shift at which
+``wheelchair-assist eval velocity --seed K`` (K = 1, 2, 3) found the standing people at least as
+often as the geometry-only model (README, "Perception on real data").
+
 **The model (``fit``).** Both models trained on every scan, written as one ``.npz`` with the
-chosen rule, shift and thresholds (:meth:`~.classifier.CombinedClassifier.save`). Made with::
+chosen rule, shift and thresholds (:meth:`~.classifier.CombinedClassifier.save`); ``fit`` prints no
+score. The shipped ``legs_model_combined.npz`` was made with (``D=../shared/data/legs``, ``P`` the six
+``--pos`` bags, as in :mod:`~.train_legs`; 72 fits, about 17 min on one core, then the scoring: 7
+min here, 26 min for the full grid with the single models; ``--cache`` keeps the held-out
+predictions, so a second run only scores)::
 
     python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \\
-        --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
+        --cache results/legs_combined_preds.npz --json results/legs_combined_cv_full.json
+    python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \\
+        --shifts 0 0.5 --no-singles --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
     python -m wheelchair_assist.perception.train_combined fit $P --neg $D/leg_tracker_negative_2.bag \\
         --from-cv results/legs_combined_cv.json --out src/wheelchair_assist/perception/data/legs_model_combined.npz
-
-(``D=../shared/data/legs``, ``P`` the six ``--pos`` bags, as in :mod:`~.train_legs`).
 """
 
 from __future__ import annotations

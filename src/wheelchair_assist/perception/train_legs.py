@@ -3,14 +3,15 @@
 Two commands. ``cv`` chooses the model and its thresholds by leave-one-bag-out cross-validation;
 ``fit`` trains the chosen model on every bag and writes it. The default detector's model,
 ``legs_model_combined.npz`` (``classifier: combined``: the motion model below, or a geometry-only
-model at a stricter threshold), is made by :mod:`~.train_combined` (nested cross-validation of the
-combination; its commands are in that module's docstring, with the same ``$P`` and ``$D``)::
+model at a stricter threshold), is made by :mod:`~.train_combined` by nested cross-validation of the
+combination (all its commands are in that module's docstring; ``$P`` and ``$D`` as below)::
 
-    python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \
-        --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
-    python -m wheelchair_assist.perception.train_combined fit $P --neg $D/leg_tracker_negative_2.bag \
+    python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \\
+        --shifts 0 0.5 --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
+    python -m wheelchair_assist.perception.train_combined fit $P --neg $D/leg_tracker_negative_2.bag \\
         --from-cv results/legs_combined_cv.json --out src/wheelchair_assist/perception/data/legs_model_combined.npz
- The shipped model with displacement
+
+The shipped model with displacement
 features (``legs_model_motion.npz``, ``classifier: motion``) was made with exactly these commands
 (``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_extracted.bag ...`` for the six
 positive bags); the geometry-only ``legs_model.npz`` (``classifier: model``) by the same two before
