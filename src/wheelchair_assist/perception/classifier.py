@@ -58,8 +58,29 @@ class LegClassifier(Protocol):
     def leg_probability(self, features: FloatArray) -> FloatArray: ...
 
 
+class _StoredThresholds:
+    """The thresholds a trained model stores in its ``metadata`` (chosen by cross-validation)."""
+
+    metadata: dict[str, Any]
+
+    @property
+    def leg_threshold(self) -> float:
+        """The leg threshold stored with the model (0.5 if none)."""
+        return float(self.metadata.get("threshold", 0.5))
+
+    @property
+    def person_threshold(self) -> float:
+        """The person threshold stored with the model (the leg threshold if none)."""
+        return float(self.metadata.get("person_threshold", self.leg_threshold))
+
+    @property
+    def single_leg_threshold(self) -> float:
+        """The lone-leg person threshold stored with the model (0.8 if none)."""
+        return float(self.metadata.get("single_leg_threshold", 0.8))
+
+
 @dataclass(frozen=True, eq=False)
-class TreeEnsemble:
+class TreeEnsemble(_StoredThresholds):
     """Decision trees as arrays, evaluated vectorised (see the module docstring)."""
 
     feature: IntArray
@@ -85,21 +106,6 @@ class TreeEnsemble:
     @property
     def n_trees(self) -> int:
         return int(self.feature.shape[0])
-
-    @property
-    def leg_threshold(self) -> float:
-        """The leg threshold stored with the model (0.5 if none)."""
-        return float(self.metadata.get("threshold", 0.5))
-
-    @property
-    def person_threshold(self) -> float:
-        """The person threshold stored with the model (the leg threshold if none)."""
-        return float(self.metadata.get("person_threshold", self.leg_threshold))
-
-    @property
-    def single_leg_threshold(self) -> float:
-        """The lone-leg person threshold stored with the model (0.8 if none)."""
-        return float(self.metadata.get("single_leg_threshold", 0.8))
 
     @property
     def resample_step(self) -> float | None:
@@ -282,7 +288,7 @@ def combine_probabilities(
 
 
 @dataclass(frozen=True, eq=False)
-class CombinedClassifier:
+class CombinedClassifier(_StoredThresholds):
     """Moving legs from the motion model, standing legs from the geometry model at a stricter
     threshold (:func:`combine_probabilities`): the features are the motion model's (the geometric
     ones, then the displacements, :mod:`~.motion`); the geometry model takes the geometric ones.
@@ -312,18 +318,6 @@ class CombinedClassifier:
     @property
     def feature_names(self) -> tuple[str, ...]:
         return self.motion.feature_names
-
-    @property
-    def leg_threshold(self) -> float:
-        return float(self.metadata.get("threshold", 0.5))
-
-    @property
-    def person_threshold(self) -> float:
-        return float(self.metadata.get("person_threshold", self.leg_threshold))
-
-    @property
-    def single_leg_threshold(self) -> float:
-        return float(self.metadata.get("single_leg_threshold", 0.8))
 
     @property
     def resample_step(self) -> float | None:

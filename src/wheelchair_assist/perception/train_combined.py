@@ -71,15 +71,18 @@ from .train_legs import (
     Hyper,
     _pool,
     _score,
+    bag_sources,
     example_rows,
     export,
     fit,
     motion_rows,
+    parsers,
     read_examples,
+    save_checked,
     segment,
-    sha256,
     table,
     tracking_view,
+    write_report,
 )
 
 GEOMETRY = Candidate("gb", "all", None, 0, "euclidean", "background", False)
@@ -314,7 +317,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         np.savez_compressed(args.cache, **saved)  # type: ignore[arg-type]  # numpy's stubs
     report: dict[str, Any] = {
         "command": "train_combined cv",
-        "sources": _sources(args),
+        "sources": bag_sources(args),
         "hyper": asdict(hyper),
         "match_m": args.match,
         "max_false_people": args.max_false_people,
@@ -374,13 +377,6 @@ def tab_mean(tab: Any, i: int, objective: str) -> float:
     return float(np.mean([getattr(tab.bags[b][i], objective) for b in tab.bags]))
 
 
-def _sources(args: argparse.Namespace) -> list[dict[str, str]]:
-    return [
-        {"name": p.name, "sha256": sha256(p), "role": "pos" if k < len(args.pos) else "neg"}
-        for k, p in enumerate([*args.pos, *args.neg])
-    ]
-
-
 def run_fit(args: argparse.Namespace) -> CombinedClassifier:
     if args.from_cv is None:
         raise SystemExit("fit needs --from-cv CV.json (the report of the cv command)")
@@ -395,7 +391,7 @@ def run_fit(args: argparse.Namespace) -> CombinedClassifier:
         raise SystemExit(f"{args.from_cv}: not a train_combined cv report: {exc}") from None
     if st.rule not in RULES or math.isinf(st.shift):
         raise SystemExit(f"{args.from_cv}: the chosen setting {st.label} is not a combination")
-    sources = _sources(args)
+    sources = bag_sources(args)
     if sorted(s["sha256"] for s in sources) != sorted(s["sha256"] for s in cv["sources"]):
         raise SystemExit(f"{args.from_cv}: cross-validated on other bags than these")
     hyper = Hyper(seed=args.seed)
@@ -443,26 +439,16 @@ def run_fit(args: argparse.Namespace) -> CombinedClassifier:
         st.shift,
         (x[:, N_GEOMETRY:] != UNKNOWN).all(axis=1) if st.rule == "known" else None,
     )
-    gap = float(np.abs(model.leg_probability(x) - ref).max())
-    if gap > 1e-6:
-        raise SystemExit(f"the exported model differs from scikit-learn by {gap}")
-    model.save(args.out)
+    save_checked(model, model.leg_probability(x), ref, args.out)
     print(f"trained the geometry and the motion model ({st.label}); wrote {args.out}")
     return model
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m wheelchair_assist.perception.train_combined",
-        description="Nested leave-one-bag-out cross-validation (cv) and training (fit) of the combined leg classifier.",
+    ap, sub, common = parsers(
+        "train_combined",
+        "Nested leave-one-bag-out cross-validation (cv) and training (fit) of the combined leg classifier.",
     )
-    sub = ap.add_subparsers(dest="command", required=True)
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--pos", type=Path, action="append", required=True, help="bag with labelled scans")
-    common.add_argument("--neg", type=Path, action="append", required=True, help="people-free bag")
-    common.add_argument("--label-topic", default="/leg_cluster_positions")
-    common.add_argument("--match", type=float, default=0.1, help="cluster-to-label distance of a leg (m)")
-    common.add_argument("--seed", type=int, default=0)
     q = sub.add_parser("cv", parents=[common], help="nested leave-one-bag-out cross-validation")
     q.add_argument("--motion-lags", nargs="+", type=float, default=list(MotionConfig().lags), help="their lags (s)")
     q.add_argument("--max-false-people", type=float, default=0.15, help="per people-free scan")
@@ -479,11 +465,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if len(args.pos) < 3:
         raise SystemExit("nested leave-one-bag-out needs three or more positive bags")
     if args.command == "cv":
-        report = run_cv(args)
-        if args.json is not None:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
-            print(f"wrote {args.json}")
+        write_report(run_cv(args), args.json)
     else:
         run_fit(args)
     return 0

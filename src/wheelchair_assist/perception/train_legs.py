@@ -764,7 +764,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     }
     report = {
         "command": "train_legs cv",
-        "sources": _sources(args),
+        "sources": bag_sources(args),
         "hyper": asdict(hyper),
         "match_m": args.match,
         "max_false_people": args.max_false_people,
@@ -821,7 +821,42 @@ def _print_chosen(report: dict[str, Any]) -> None:
     )
 
 
-def _sources(args: argparse.Namespace) -> list[dict[str, str]]:
+def save_checked(model: Any, exported: FloatArray, sklearn: FloatArray, out: Path) -> None:
+    """Save ``model`` to ``out`` once its probabilities ``exported`` match scikit-learn's ``sklearn``."""
+    gap = float(np.abs(np.asarray(exported) - np.asarray(sklearn)).max(initial=0.0))
+    if gap > 1e-6:
+        raise SystemExit(f"the exported model differs from scikit-learn by {gap}")
+    model.save(out)
+
+
+def write_report(report: dict[str, Any], path: Path | None) -> None:
+    """Write a cv report as JSON (parents created; nothing without ``path``)."""
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {path}")
+
+
+def parsers(name: str, description: str) -> tuple[argparse.ArgumentParser, Any, argparse.ArgumentParser]:
+    """The command line of ``python -m wheelchair_assist.perception.NAME``: the parser, its
+    sub-command set and the options every sub-command takes (:func:`common_arguments`)."""
+    ap = argparse.ArgumentParser(prog=f"python -m wheelchair_assist.perception.{name}", description=description)
+    return ap, ap.add_subparsers(dest="command", required=True), common_arguments()
+
+
+def common_arguments() -> argparse.ArgumentParser:
+    """The options of every training command: the bags, the label topic, the match distance, the seed."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--pos", type=Path, action="append", required=True, help="bag with labelled scans")
+    common.add_argument("--neg", type=Path, action="append", required=True, help="people-free bag")
+    common.add_argument("--label-topic", default="/leg_cluster_positions")
+    common.add_argument("--match", type=float, default=0.1, help="cluster-to-label distance of a leg (m)")
+    common.add_argument("--seed", type=int, default=0)
+    return common
+
+
+def bag_sources(args: argparse.Namespace) -> list[dict[str, str]]:
     return [
         {"name": p.name, "sha256": sha256(p), "role": "pos" if k < len(args.pos) else "neg"}
         for k, p in enumerate([*args.pos, *args.neg])
@@ -844,7 +879,7 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         )
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise SystemExit(f"{args.from_cv}: not a cv report: {exc}") from None
-    sources = _sources(args)
+    sources = bag_sources(args)
     if sorted(s["sha256"] for s in sources) != sorted(s["sha256"] for s in cv["sources"]):
         raise SystemExit(f"{args.from_cv}: cross-validated on other bags than these")
     examples = read_examples(args.pos, args.neg, args.label_topic, cand.augment, args.seed)
@@ -884,27 +919,16 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
     names = FEATURE_NAMES + (motion_feature_names(cfg.motion.lags) if cand.motion else ())
     model = export(clf, meta, names)
     xm = _masked(x, cand)
-    gap = float(np.abs(model.leg_probability(xm) - clf.predict_proba(xm)[:, 1]).max())
-    if gap > 1e-6:
-        raise SystemExit(f"the exported model differs from scikit-learn by {gap}")
-    model.save(args.out)
+    save_checked(model, model.leg_probability(xm), clf.predict_proba(xm)[:, 1], args.out)
     print(f"trained {cand.label} on {int((y == 1).sum())} legs and {int((y == 0).sum())} others")
     print(f"wrote {args.out}")
     return model
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m wheelchair_assist.perception.train_legs",
-        description="Choose the leg classifier by leave-one-bag-out cross-validation (cv) and train it (fit).",
+    ap, sub, common = parsers(
+        "train_legs", "Choose the leg classifier by leave-one-bag-out cross-validation (cv) and train it (fit)."
     )
-    sub = ap.add_subparsers(dest="command", required=True)
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--pos", type=Path, action="append", required=True, help="bag with labelled scans")
-    common.add_argument("--neg", type=Path, action="append", required=True, help="people-free bag")
-    common.add_argument("--label-topic", default="/leg_cluster_positions")
-    common.add_argument("--match", type=float, default=0.1, help="cluster-to-label distance of a leg (m)")
-    common.add_argument("--seed", type=int, default=0)
     q = sub.add_parser("cv", parents=[common], help="leave-one-bag-out cross-validation of the candidates")
     q.add_argument("--model", nargs="+", choices=["gb", "rf"], default=["gb", "rf"])
     q.add_argument("--features", nargs="+", choices=sorted(FEATURE_SETS), default=sorted(FEATURE_SETS))
@@ -926,11 +950,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if len(args.pos) < 2:
         raise SystemExit("leave-one-bag-out needs two or more positive bags")
     if args.command == "cv":
-        report = run_cv(args)
-        if args.json is not None:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
-            print(f"wrote {args.json}")
+        write_report(run_cv(args), args.json)
     else:
         run_fit(args)
     return 0
