@@ -107,12 +107,12 @@ def test_combined_classifier_checks_its_parts(tmp_path: Path) -> None:
         load_classifier(tmp_path / "missing.npz")
 
 
-def test_the_shipped_default_is_the_combined_model() -> None:
+def test_the_shipped_combined_model() -> None:
     """(Its standing and walking people on the simulator's laser: test_perception_eval's velocity test.)"""
-    from wheelchair_assist.perception import LegDetector, default_classifier, motion_classifier
+    from wheelchair_assist.perception import LegDetector, combined_classifier, motion_classifier
 
-    c = default_classifier()
-    assert isinstance(c, CombinedClassifier) and isinstance(LegDetector().classifier, CombinedClassifier)
+    c = combined_classifier()
+    assert isinstance(c, CombinedClassifier) and isinstance(LegDetector().classifier, TreeEnsemble)  # an option
     meta = c.metadata
     assert c.shift == 0.5 and c.known_only and c.segmentation == "euclidean" and c.motion_lags == LAGS
     assert (c.leg_threshold, c.person_threshold, c.single_leg_threshold) == (0.2, 0.7, 0.99)

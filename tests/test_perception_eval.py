@@ -81,8 +81,9 @@ def test_eval_velocity_on_simulated_walkers(tmp_path: Path) -> None:
     moving = _run([*args, "--classifier", "motion"], tmp_path / "m.json")
     assert moving["found_walking"] > 0.75 and moving["found_standing"] < 0.2
     assert moving["velocity_error_median_mps"] < 0.25
-    # the default (combined) sees the standing person the motion model misses
-    assert r["classifier"] == "combined" and r["found_standing"] > moving["found_standing"] + 0.3
+    # the combined option sees the standing person the motion model misses
+    both = _run([*args, "--classifier", "combined"], tmp_path / "c.json")
+    assert both["found_standing"] > moving["found_standing"] + 0.3 and both["found_walking"] > 0.75
 
 
 def test_eval_tracking_with_odometry_on_a_synthetic_bag(tmp_path: Path) -> None:
@@ -100,12 +101,12 @@ def test_eval_tracking_with_odometry_on_a_synthetic_bag(tmp_path: Path) -> None:
 def test_eval_tracking_on_the_outdoor_bag_start(shared_data: Path, tmp_path: Path) -> None:
     bag = shared_data / "legs" / "leg_tracker_benchmarks_person_following_outdoor_1.bag.zip"
     r = _run(["eval", "tracking", str(bag), "--max-seconds", "25"], tmp_path / "o.json")  # the default detector
-    assert r["ground_truth_positions"] > 150 and r["classifier"] == "combined"
-    # the combined default on the first 25 s: 85.5% (the whole bag: 98.4%, README); the geometry-only model 90+%
-    assert r["recall"] > 0.8 and r["id_switches"] <= 1
+    assert r["ground_truth_positions"] > 150 and r["classifier"] == "model"
+    assert r["recall"] > 0.9 and r["id_switches"] <= 1
     assert r["realtime_factor"] > 10
-    geometry = _run(["eval", "tracking", str(bag), "--classifier", "model", "--max-seconds", "25"], tmp_path / "g.json")
-    assert geometry["recall"] > 0.9 and geometry["id_switches"] <= 1
+    # the combined option on the first 25 s: 85.5% (the whole bag: 98.4%, README)
+    both = _run(["eval", "tracking", str(bag), "--classifier", "combined", "--max-seconds", "25"], tmp_path / "c.json")
+    assert both["recall"] > 0.8 and both["id_switches"] <= 1 and both["realtime_factor"] > 10
     rule = _run(["eval", "tracking", str(bag), "--classifier", "rule", "--max-seconds", "25"], tmp_path / "p.json")
     assert rule["recall"] > 0.9
 

@@ -101,7 +101,7 @@ def write_json(report: Report, path: str | Path | None) -> None:
 
 
 def load_classifier(spec: str) -> tuple[LegClassifier, str]:
-    """``"combined"`` (the default: the shipped combined model), ``"model"`` (the shipped geometry-only
+    """``"model"`` (the default: the shipped geometry-only model), ``"combined"`` (the shipped combined
     one), ``"motion"`` (the shipped one with displacement features), ``"rule"`` (the hand-tuned rule)
     or a model file path."""
     if spec == "model":
@@ -137,7 +137,7 @@ def _sha256(path: Path) -> str:
 def eval_legs(
     bags: Sequence[str | Path],
     *,
-    classifier: str = "combined",
+    classifier: str = "model",
     label_topic: str = "/leg_cluster_positions",
     scan_topics: Sequence[str] | None = None,
     radius: float = 0.15,
@@ -218,7 +218,7 @@ def eval_tracking(
     gt_frame: str = "sensor",
     sensor_pose: Sequence[float] = (0.0, 0.0, 0.0),
     radius: float = 0.35,
-    classifier: str = "combined",
+    classifier: str = "model",
     max_seconds: float | None = None,
     detector_cfg: LegDetectorConfig | None = None,
     tracker_cfg: TrackerConfig | None = None,
@@ -574,7 +574,7 @@ def eval_velocity(
     walkers: int = 4,
     standing: int = 2,
     seed: int = 0,
-    classifier: str = "combined",
+    classifier: str = "model",
     cfg: PerceptionConfig | None = None,
     radius: float = 0.5,
 ) -> Report:

@@ -11,9 +11,9 @@ boosting: ``sigmoid(bias + scale * sum of leaf values)``). Samples go left when
 ``float32(x) <= threshold``, as scikit-learn's trees decide, so an exported model gives the same
 numbers without scikit-learn. The package ships three, trained by
 ``python -m wheelchair_assist.perception.train_legs`` and ``train_combined`` (see those modules): the
-geometry-only model (:func:`geometry_classifier`), the model that also takes each cluster's
-displacements (:func:`motion_classifier`) and the default, :class:`CombinedClassifier`, both models
-at once (:func:`default_classifier`): a moving leg found by the motion model, a standing one by the
+geometry-only model (the default, :func:`default_classifier`), the model that also takes each
+cluster's displacements (:func:`motion_classifier`) and :class:`CombinedClassifier`, both models at
+once (:func:`combined_classifier`): a moving leg found by the motion model, a standing one by the
 geometry model at a stricter threshold.
 
 :class:`HandTunedRule` is the fallback when no model is given: a cluster is a leg when it has 3 to 40
@@ -48,8 +48,9 @@ MOTION_MODEL = "legs_model_motion.npz"
 #: The combined model (:class:`CombinedClassifier`): the motion model, or a geometry-only model at a
 #: stricter threshold (a moving leg by its motion, a standing one by its shape).
 COMBINED_MODEL = "legs_model_combined.npz"
-#: The default detector's model: the combined one (README, "Perception on real data").
-DEFAULT_MODEL = COMBINED_MODEL
+#: The default detector's model: the geometry-only one (the combined one is an option: README,
+#: "Perception on real data").
+DEFAULT_MODEL = GEOMETRY_MODEL
 
 
 class LegClassifier(Protocol):
@@ -243,9 +244,9 @@ def default_model_path(name: str = GEOMETRY_MODEL) -> Path:
     return Path(str(resources.files("wheelchair_assist.perception") / "data" / name))
 
 
-def default_classifier() -> CombinedClassifier:
-    """The default detector's classifier: the shipped combined model (:func:`combined_classifier`)."""
-    return combined_classifier()
+def default_classifier() -> TreeEnsemble:
+    """The default detector's classifier: the shipped geometry-only model (:func:`geometry_classifier`)."""
+    return geometry_classifier()
 
 
 def geometry_classifier() -> TreeEnsemble:

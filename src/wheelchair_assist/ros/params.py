@@ -135,12 +135,12 @@ class NodeConfig:
       over the messages), ``people`` (``people_msgs/People``, with velocities) or ``person_array``
       (leg_tracker's ``PersonArray``, with ids; velocities from the tracker); in any frame the transforms
       reach; people older than ``people_timeout`` are forgotten.
-    - ``classifier``: the leg classifier of ``perception``: ``combined`` (the default, the same detector
-      as ``eval`` and ``ros-sim``: the shipped combined model with its thresholds, a moving leg found by
-      its motion in the world over the scan history, a standing one by its shape at a stricter
-      threshold), ``model`` (the geometry-only model: more clutter taken for legs), ``motion`` (the
-      model with the displacement features alone: people standing still are not seen), ``rule`` (the
-      hand-tuned rule) or a path to an ``.npz`` model.
+    - ``classifier``: the leg classifier of ``perception``: ``model`` (the shipped geometry-only tree
+      model with its thresholds, the default: the same detector as ``eval`` and ``ros-sim``),
+      ``combined`` (a moving leg found by its motion in the world over the scan history, a standing one
+      by its shape at a stricter threshold: far less clutter taken for legs, fewer standing people
+      seen), ``motion`` (the model with the displacement features alone: people standing still are
+      not seen), ``rule`` (the hand-tuned rule) or a path to an ``.npz`` model.
     - ``localization``: ``odom`` (the core works in ``world_frame``, the odometry's) or ``icp``: the chair
       is localised in the map ``map`` (a map_server YAML file) by scan-to-map ICP correcting the
       odometry (in the slow loop), and the core, the people and the markers work in ``map_frame``; the
@@ -178,7 +178,7 @@ class NodeConfig:
     people_source: PeopleSource = "perception"
     people_type: PeopleType = "pose_array"
     people_timeout: float = 1.0
-    classifier: str = "combined"
+    classifier: str = "model"
     planner: str = "riskrrt"
     seed: int = 0
     control_on_joy: bool = True
@@ -221,7 +221,7 @@ class NodeConfig:
             raise ConfigError(f"people_source must be perception or topic, got {self.people_source!r}", "people_source")
         if self.classifier not in ("rule", "model", "motion", "combined") and not self.classifier.endswith(".npz"):
             raise ConfigError(
-                f"classifier must be combined, model, motion, rule or a path to an .npz model, got {self.classifier!r}",
+                f"classifier must be model, combined, motion, rule or a path to an .npz model, got {self.classifier!r}",
                 "classifier",
             )
         names = planner_names()
