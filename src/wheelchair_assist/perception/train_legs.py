@@ -1,7 +1,7 @@
 """Train the leg classifier on labelled bags and export it for numpy (needs scikit-learn: the ``learn`` extra).
 
 Two commands. ``cv`` chooses the model and its thresholds by leave-one-bag-out cross-validation;
-``fit`` trains the chosen model on every bag and writes it. The default detector's model,
+``fit`` trains the chosen model on every bag and writes it. The combined model (an option),
 ``legs_model_combined.npz`` (``classifier: combined``: the motion model below, or a geometry-only
 model at a stricter threshold), is made by :mod:`~.train_combined` by nested cross-validation of the
 combination (all its commands are in that module's docstring; ``$P`` and ``$D`` as below)::
@@ -15,7 +15,8 @@ The shipped model with displacement
 features (``legs_model_motion.npz``, ``classifier: motion``) was made with exactly these commands
 (``D=../shared/data/legs``, ``P="--pos $D/leg_tracker_positive_1_extracted.bag ...`` for the six
 positive bags); the geometry-only ``legs_model.npz`` (``classifier: model``) by the same two before
-the displacement features existed (its candidate: ``gb/all/native/aug0/runs/margin``)::
+the displacement features existed (its candidate: ``gb/all/native/aug0/runs/margin``; the default
+detector's)::
 
     python -m wheelchair_assist.perception.train_legs cv $P --neg $D/leg_tracker_negative_2.bag \\
         --model gb --features all --jobs 2 --json results/legs_cv.json
