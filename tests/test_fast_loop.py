@@ -169,6 +169,37 @@ def test_a_dead_end_turns_the_chair_round() -> None:
     assert abs(wrap(pose[2])) > 2.5 and pose[0] < 0.0 and closest > 0.0  # turned round, driving out
 
 
+def crossing_slowly(t: float) -> list[Person]:
+    """Someone crosses the corridor 2 m ahead of the chair's start, right to left at 0.5 m/s."""
+    return [Person(2.0, -1.5 + 0.5 * t, math.pi / 2, 0.0, 0.5, id=1)]
+
+
+def _end_pose(outs: list[AssistOutput]) -> np.ndarray:
+    pose = np.zeros(3)
+    for o in outs:
+        pose = integrate_arc(pose, o.v, o.omega, DT)
+    return pose
+
+
+def test_a_chair_held_by_someone_walking_across_waits_and_is_not_turned_away() -> None:
+    # Only the walker holds the chair, and they move on: turning to a free heading pointed the chair at
+    # the wall, and the user's push then pinned it there (shipped corridor_two_way: 3 of 4 timeouts).
+    # The chair waits, then drives on along the corridor, touching no one.
+    a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    outs, contacts = drive(a.step, crossing_slowly, 240)
+    held = [k for k, o in enumerate(outs) if o.v < 0.05 and k > 5]
+    assert len(held) * DT > CFG.safety.align_after  # held long enough for a manoeuvre
+    assert not any(Flag.ALIGNING in o.flags for o in outs)
+    assert min(gap for gap, _ in contacts) > 0.0
+    pose = _end_pose(outs)
+    assert pose[0] > 7.0 and abs(pose[1]) < 0.05 and abs(wrap(pose[2])) < 0.05  # on along the corridor
+    # The rule before: the hold counted as a door frame's, the chair turned away and stayed at the wall.
+    old = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    old._held_by_walkers = lambda *args: False  # type: ignore[method-assign]
+    outs, _ = drive(old.step, crossing_slowly, 240)
+    assert any(Flag.ALIGNING in o.flags for o in outs) and _end_pose(outs)[0] < 3.0
+
+
 class _KeptPath:
     """A planner that always answers the same path: 0.35 m/s toward a wall, then a tight left turn 8 cm
     short of it (a plan that is clear, at its own pace)."""

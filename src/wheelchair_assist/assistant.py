@@ -135,6 +135,10 @@ ALIGN_TOLERANCE = 0.01
 #: How far (m) an aligning manoeuvre creeps at most (its heading's stretch is that plus the stop margin
 #: free); a short stretch, so that a chair beside a door can work its way in by a few.
 ALIGN_STRETCH = 0.3
+#: Above this speed (m/s) a person walks: a hold by walkers alone is waited out, not aligned away from.
+WALKING_SPEED = 0.1
+#: Laser returns within this distance (m) of a walker's body are the walker's.
+WALKER_RETURNS = 0.15
 
 
 def _valid_result(result: object) -> bool:
@@ -701,6 +705,9 @@ class Assistant:
             if v_safe >= HELD_SPEED:
                 align.reset()
                 return None
+            if self._held_by_walkers(pose, checked.command, scene, guarded):
+                align.reset()  # someone walking toward the chair's path holds it: wait, they pass
+                return None
             if not align.held_long(checked.t):
                 return None
             stick = float(pose[2]) + joystick_direction(checked.stick.jx, checked.stick.jy)
@@ -719,6 +726,28 @@ class Assistant:
             align.reset()  # the user's path is free again, or the stretch is done or no longer free
             return None
         return CREEP_SPEED, turn
+
+    def _held_by_walkers(
+        self, pose: FloatArray, command: tuple[float, float], scene: Scene, guarded: _Guarded
+    ) -> bool:
+        """Whether only people walking hold the chair: without them (their swept bodies, and the laser's
+        returns within :data:`WALKER_RETURNS` m of where they are) the user's command would not be held.
+        They move on, so the chair waits for them rather than turning away (toward a wall, with a turn
+        back to make once they passed). Guarded bodies only (``safety.guard_people = "bodies"``)."""
+        people = scene.social
+        caps = guarded.capsules
+        if caps.shape[0] == 0 or caps.shape[0] != len(people.people):
+            return False
+        moving = np.hypot(people.velocities[:, 0], people.velocities[:, 1]) > WALKING_SPEED
+        if not moving.any():
+            return False
+        points = scene.points
+        if points is not None and points.shape[0]:
+            d = np.hypot(points[:, None, 0] - caps[None, moving, 0], points[:, None, 1] - caps[None, moving, 1])
+            points = points[~(d < caps[None, moving, 4] + WALKER_RETURNS).any(axis=1)]
+        without = dataclasses.replace(scene, points=points)
+        v_safe = self._guarded_share(pose, *command, without, guarded._replace(capsules=caps[~moving]))[1]
+        return v_safe >= HELD_SPEED
 
     def _free_heading(self, pose: FloatArray, stick: float, scene: Scene, guarded: _Guarded) -> float | None:
         """The heading (world, rad) to turn to: among the headings every 3 degrees all round (a dead end
