@@ -200,6 +200,24 @@ def test_a_chair_held_by_someone_walking_across_waits_and_is_not_turned_away() -
     assert any(Flag.ALIGNING in o.flags for o in outs) and _end_pose(outs)[0] < 3.0
 
 
+def test_the_guard_lets_the_chair_out_of_a_walkers_sweep_but_not_toward_the_walker() -> None:
+    # crowd-s1-007: the chair stood inside the sweep of a walker passing 0.72 m from its centre, nearly
+    # head-on. Out of the sweep sideways is leaving it (the guard's escape), but that way lay the walker's
+    # body: the guard let the chair go at 0.25 m/s and it ran into them (caused). The body where it is
+    # now is its own obstacle, so that command is held; straight away from the walker is not.
+    a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    walker = Person(-0.45, -0.56, math.atan2(-0.27, 0.93), 0.93, -0.27, id=1)
+    pose = np.array([0.0, 0.0, 2.8])
+    scene = a._checked(Observation(0.0, pose, (0.0, 0.9), people=[walker]), None).scene
+    guarded = a._guarded_people(scene)
+    assert guarded.capsules.shape[0] == 2  # the sweep and the body now
+    assert a._guarded_share(pose, 0.5, 0.0, scene, guarded)[1] < 0.05
+    sweep_only = guarded._replace(capsules=guarded.capsules[:1])
+    assert a._guarded_share(pose, 0.5, 0.0, scene, sweep_only)[1] > 0.25  # the escape alone let it go
+    away = np.array([0.0, 0.0, math.atan2(0.56, 0.45)])
+    assert a._guarded_share(away, 0.5, 0.0, scene, guarded)[1] > 0.25  # leaving the walker is free
+
+
 class _KeptPath:
     """A planner that always answers the same path: 0.35 m/s toward a wall, then a tight left turn 8 cm
     short of it (a plan that is clear, at its own pace)."""

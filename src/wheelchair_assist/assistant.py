@@ -633,7 +633,12 @@ class Assistant:
         if self._config.safety.guard_people == "spaces":
             return _Guarded(*scene.social.predicted_contours(self.prediction_horizon), _NO_CAPSULES)
         bodies = scene.social.predicted_bodies(self._config.planner.person_radius, self.prediction_horizon)
-        return _Guarded(_NO_CONTOURS, None, bodies)
+        # A walker's body where it is now is kept apart too: the chair inside the swept body may leave it
+        # (the guard's escape), but not toward the walker (sideways out of the sweep, into the body).
+        walking = np.hypot(bodies[:, 2] - bodies[:, 0], bodies[:, 3] - bodies[:, 1]) > 0.0
+        now = bodies[walking]
+        now[:, 2:4] = now[:, 0:2]
+        return _Guarded(_NO_CONTOURS, None, np.concatenate([bodies, now]))
 
     @property
     def stop_length(self) -> float:
@@ -705,7 +710,7 @@ class Assistant:
             if v_safe >= HELD_SPEED:
                 align.reset()
                 return None
-            if self._held_by_walkers(pose, checked.command, scene, guarded):
+            if self._held_by_walkers(pose, checked.command, scene):
                 align.reset()  # someone walking toward the chair's path holds it: wait, they pass
                 return None
             if not align.held_long(checked.t):
@@ -727,26 +732,26 @@ class Assistant:
             return None
         return CREEP_SPEED, turn
 
-    def _held_by_walkers(
-        self, pose: FloatArray, command: tuple[float, float], scene: Scene, guarded: _Guarded
-    ) -> bool:
-        """Whether only people walking hold the chair: without them (their swept bodies, and the laser's
-        returns within :data:`WALKER_RETURNS` m of where they are) the user's command would not be held.
-        They move on, so the chair waits for them rather than turning away (toward a wall, with a turn
-        back to make once they passed). Guarded bodies only (``safety.guard_people = "bodies"``)."""
+    def _held_by_walkers(self, pose: FloatArray, command: tuple[float, float], scene: Scene) -> bool:
+        """Whether only people walking hold the chair: without them (their bodies, and the laser's returns
+        within :data:`WALKER_RETURNS` m of where they are) the user's command would not be held. They
+        move on, so the chair waits for them rather than turning away (toward a wall, with a turn back to
+        make once they passed). Guarded bodies only (``safety.guard_people = "bodies"``)."""
         people = scene.social
-        caps = guarded.capsules
-        if caps.shape[0] == 0 or caps.shape[0] != len(people.people):
+        if self._config.safety.guard_people == "spaces" or not people.people:
             return False
         moving = np.hypot(people.velocities[:, 0], people.velocities[:, 1]) > WALKING_SPEED
         if not moving.any():
             return False
+        radius = self._config.planner.person_radius
         points = scene.points
         if points is not None and points.shape[0]:
-            d = np.hypot(points[:, None, 0] - caps[None, moving, 0], points[:, None, 1] - caps[None, moving, 1])
-            points = points[~(d < caps[None, moving, 4] + WALKER_RETURNS).any(axis=1)]
-        without = dataclasses.replace(scene, points=points)
-        v_safe = self._guarded_share(pose, *command, without, guarded._replace(capsules=caps[~moving]))[1]
+            xy = people.poses[moving, :2]
+            d = np.hypot(points[:, None, 0] - xy[None, :, 0], points[:, None, 1] - xy[None, :, 1])
+            points = points[~(d < radius + WALKER_RETURNS).any(axis=1)]
+        others = people.predicted_bodies(radius, self.prediction_horizon)[~moving]
+        without = _Guarded(_NO_CONTOURS, None, others)
+        v_safe = self._guarded_share(pose, *command, dataclasses.replace(scene, points=points), without)[1]
         return v_safe >= HELD_SPEED
 
     def _free_heading(self, pose: FloatArray, stick: float, scene: Scene, guarded: _Guarded) -> float | None:
