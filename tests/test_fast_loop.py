@@ -169,6 +169,55 @@ def test_a_dead_end_turns_the_chair_round() -> None:
     assert abs(wrap(pose[2])) > 2.5 and pose[0] < 0.0 and closest > 0.0  # turned round, driving out
 
 
+def crossing_slowly(t: float) -> list[Person]:
+    """Someone crosses the corridor 2 m ahead of the chair's start, right to left at 0.5 m/s."""
+    return [Person(2.0, -1.5 + 0.5 * t, math.pi / 2, 0.0, 0.5, id=1)]
+
+
+def _end_pose(outs: list[AssistOutput]) -> np.ndarray:
+    pose = np.zeros(3)
+    for o in outs:
+        pose = integrate_arc(pose, o.v, o.omega, DT)
+    return pose
+
+
+def test_a_chair_held_by_someone_walking_across_waits_and_is_not_turned_away() -> None:
+    # Only the walker holds the chair, and they move on: turning to a free heading pointed the chair at
+    # the wall, and the user's push then pinned it there (shipped corridor_two_way: 3 of 4 timeouts).
+    # The chair waits, then drives on along the corridor, touching no one.
+    a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    outs, contacts = drive(a.step, crossing_slowly, 240)
+    held = [k for k, o in enumerate(outs) if o.v < 0.05 and k > 5]
+    assert len(held) * DT > CFG.safety.align_after  # held long enough for a manoeuvre
+    assert not any(Flag.ALIGNING in o.flags for o in outs)
+    assert min(gap for gap, _ in contacts) > 0.0
+    pose = _end_pose(outs)
+    assert pose[0] > 7.0 and abs(pose[1]) < 0.05 and abs(wrap(pose[2])) < 0.05  # on along the corridor
+    # The rule before: the hold counted as a door frame's, the chair turned away and stayed at the wall.
+    old = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    old._held_by_walkers = lambda *args: False  # type: ignore[method-assign]
+    outs, _ = drive(old.step, crossing_slowly, 240)
+    assert any(Flag.ALIGNING in o.flags for o in outs) and _end_pose(outs)[0] < 3.0
+
+
+def test_the_guard_lets_the_chair_out_of_a_walkers_sweep_but_not_toward_the_walker() -> None:
+    # crowd-s1-007: the chair stood inside the sweep of a walker passing 0.72 m from its centre, nearly
+    # head-on. Out of the sweep sideways is leaving it (the guard's escape), but that way lay the walker's
+    # body: the guard let the chair go at 0.25 m/s and it ran into them (caused). The body where it is
+    # now is its own obstacle, so that command is held; straight away from the walker is not.
+    a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+    walker = Person(-0.45, -0.56, math.atan2(-0.27, 0.93), 0.93, -0.27, id=1)
+    pose = np.array([0.0, 0.0, 2.8])
+    scene = a._checked(Observation(0.0, pose, (0.0, 0.9), people=[walker]), None).scene
+    guarded = a._guarded_people(scene)
+    assert guarded.capsules.shape[0] == 2  # the sweep and the body now
+    assert a._guarded_share(pose, 0.5, 0.0, scene, guarded)[1] < 0.05
+    sweep_only = guarded._replace(capsules=guarded.capsules[:1])
+    assert a._guarded_share(pose, 0.5, 0.0, scene, sweep_only)[1] > 0.25  # the escape alone let it go
+    away = np.array([0.0, 0.0, math.atan2(0.56, 0.45)])
+    assert a._guarded_share(away, 0.5, 0.0, scene, guarded)[1] > 0.25  # leaving the walker is free
+
+
 class _KeptPath:
     """A planner that always answers the same path: 0.35 m/s toward a wall, then a tight left turn 8 cm
     short of it (a plan that is clear, at its own pace)."""
