@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -258,3 +260,26 @@ def test_a_still_lasers_background_scores_its_clutter_and_leaves_a_passer_by_uns
     # leg_tracker labelled positive_4 in -15..+10 degrees, the others in +/-15
     assert label_arc_of("/d/leg_tracker_positive_4_extracted.bag")[1] == pytest.approx(math.radians(10.0))
     assert label_arc_of("leg_tracker_positive_1_extracted.bag") == LABEL_ARC
+
+
+def test_fit_reads_only_a_cv_report_of_the_same_bags(tmp_path: Path) -> None:
+    from wheelchair_assist.perception import train_combined, train_legs
+
+    pos = [tmp_path / f"p{k}.bag" for k in range(3)]
+    for k, p in enumerate([*pos, tmp_path / "n.bag"]):
+        p.write_bytes(bytes([k]) * 10)
+    bags = [a for p in pos for a in ("--pos", str(p))] + ["--neg", str(tmp_path / "n.bag")]
+    with pytest.raises(SystemExit, match="needs --from-cv"):
+        train_legs.main(["fit", *bags])
+    (tmp_path / "bad.json").write_text("{}", encoding="utf-8")
+    with pytest.raises(SystemExit, match="not a cv report"):
+        train_legs.main(["fit", *bags, "--from-cv", str(tmp_path / "bad.json")])
+    with pytest.raises(SystemExit, match="not a train_combined cv report"):
+        train_combined.main(["fit", *bags, "--from-cv", str(tmp_path / "bad.json")])
+    cand = dataclasses.asdict(train_legs.Candidate("gb", "all", None, 0, "euclidean", "background", False))
+    other = {"sources": [{"sha256": "0" * 64}], "chosen": {"candidate": cand}, "thresholds": {}}
+    (tmp_path / "other.json").write_text(json.dumps(other), encoding="utf-8")
+    with pytest.raises(SystemExit, match="other bags than these"):
+        train_legs.main(["fit", *bags, "--from-cv", str(tmp_path / "other.json")])
+    with pytest.raises(SystemExit, match="needs 3 or more positive bags"):
+        train_combined.main(["cv", *bags[:4], "--neg", str(tmp_path / "n.bag")])

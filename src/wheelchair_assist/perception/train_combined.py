@@ -46,7 +46,6 @@ predictions, so a second run only scores)::
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -72,17 +71,18 @@ from .train_legs import (
     _pool,
     _score,
     bag_sources,
+    dispatch,
     example_rows,
     export,
     fit,
     motion_rows,
     parsers,
+    read_cv,
     read_examples,
     save_checked,
     segment,
     table,
     tracking_view,
-    write_report,
 )
 
 GEOMETRY = Candidate("gb", "all", None, 0, "euclidean", "background", False)
@@ -377,23 +377,20 @@ def tab_mean(tab: Any, i: int, objective: str) -> float:
     return float(np.mean([getattr(tab.bags[b][i], objective) for b in tab.bags]))
 
 
+def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig]:
+    shipped, motion = cv["shipped"], cv["motion"]
+    return (
+        Setting(**shipped["setting"]),
+        {k: float(v) for k, v in shipped["thresholds"].items()},
+        LegDetectorConfig(motion=MotionConfig(**{**motion, "lags": tuple(motion["lags"])})),
+    )
+
+
 def run_fit(args: argparse.Namespace) -> CombinedClassifier:
-    if args.from_cv is None:
-        raise SystemExit("fit needs --from-cv CV.json (the report of the cv command)")
-    try:
-        cv = json.loads(Path(args.from_cv).read_text(encoding="utf-8"))
-        shipped = cv["shipped"]
-        st = Setting(**shipped["setting"])
-        thresholds = {k: float(v) for k, v in shipped["thresholds"].items()}
-        motion = cv["motion"]
-        cfg = LegDetectorConfig(motion=MotionConfig(**{**motion, "lags": tuple(motion["lags"])}))
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise SystemExit(f"{args.from_cv}: not a train_combined cv report: {exc}") from None
+    cv, (st, thresholds, cfg) = read_cv(args, "train_combined cv report", _shipped)
+    sources = bag_sources(args)
     if st.rule not in RULES or math.isinf(st.shift):
         raise SystemExit(f"{args.from_cv}: the chosen setting {st.label} is not a combination")
-    sources = bag_sources(args)
-    if sorted(s["sha256"] for s in sources) != sorted(s["sha256"] for s in cv["sources"]):
-        raise SystemExit(f"{args.from_cv}: cross-validated on other bags than these")
     hyper = Hyper(seed=args.seed)
     data = prepare(read_examples(args.pos, args.neg, args.label_topic, 0, args.seed), cfg, args.match)
     geo, mot = _fit_pair(data, set(), hyper)
@@ -461,14 +458,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     q = sub.add_parser("fit", parents=[common], help="train both models on every bag")
     q.add_argument("--from-cv", type=Path, default=None, help="the cv report")
     q.add_argument("--out", type=Path, default=default_model_path("legs_model_combined.npz"))
-    args = ap.parse_args(argv)
-    if len(args.pos) < 3:
-        raise SystemExit("nested leave-one-bag-out needs three or more positive bags")
-    if args.command == "cv":
-        write_report(run_cv(args), args.json)
-    else:
-        run_fit(args)
-    return 0
+    return dispatch(ap.parse_args(argv), 3, "nested leave-one-bag-out", run_cv, run_fit)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -80,10 +80,10 @@ import json
 import math
 import sys
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -839,6 +839,24 @@ def write_report(report: dict[str, Any], path: Path | None) -> None:
     print(f"wrote {path}")
 
 
+def dispatch(
+    args: argparse.Namespace,
+    min_bags: int,
+    what: str,
+    cv: Callable[[argparse.Namespace], dict[str, Any]],
+    fit_model: Callable[[argparse.Namespace], object],
+) -> int:
+    """Run a training command line's sub-command: ``cv`` (its report written to ``--json``) or ``fit``,
+    once there are ``min_bags`` positive bags (else exit naming ``what`` needs them)."""
+    if len(args.pos) < min_bags:
+        raise SystemExit(f"{what} needs {min_bags} or more positive bags")
+    if args.command == "cv":
+        write_report(cv(args), args.json)
+    else:
+        fit_model(args)
+    return 0
+
+
 def parsers(name: str, description: str) -> tuple[argparse.ArgumentParser, Any, argparse.ArgumentParser]:
     """The command line of ``python -m wheelchair_assist.perception.NAME``: the parser, its
     sub-command set and the options every sub-command takes (:func:`common_arguments`)."""
@@ -864,25 +882,39 @@ def bag_sources(args: argparse.Namespace) -> list[dict[str, str]]:
     ]
 
 
-def run_fit(args: argparse.Namespace) -> TreeEnsemble:
-    """The ``fit`` command: the chosen candidate trained on every scan."""
-    hyper = Hyper(seed=args.seed)
+_T = TypeVar("_T")
+
+
+def read_cv(args: argparse.Namespace, kind: str, parse: Callable[[dict[str, Any]], _T]) -> tuple[dict[str, Any], _T]:
+    """The ``fit`` command's cv report (``--from-cv``) and what ``parse`` reads from it; exits when
+    there is none, when it is not a ``kind`` report, or when it cross-validated other bags than these."""
     if args.from_cv is None:
         raise SystemExit("fit needs --from-cv CV.json (the report of the cv command)")
     try:
         cv = json.loads(Path(args.from_cv).read_text(encoding="utf-8"))
-        chosen = cv["chosen"]
-        cand = Candidate(**chosen["candidate"])
-        thresholds = {k: float(v) for k, v in cv["thresholds"].items()}
-        motion = cv.get("motion", {})
-        cfg = LegDetectorConfig(
-            motion=MotionConfig(**{**motion, "lags": tuple(motion.get("lags", MotionConfig().lags))})
-        )
+        parsed = parse(cv)
+        theirs = sorted(s["sha256"] for s in cv["sources"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise SystemExit(f"{args.from_cv}: not a cv report: {exc}") from None
-    sources = bag_sources(args)
-    if sorted(s["sha256"] for s in sources) != sorted(s["sha256"] for s in cv["sources"]):
+        raise SystemExit(f"{args.from_cv}: not a {kind}: {exc}") from None
+    if sorted(s["sha256"] for s in bag_sources(args)) != theirs:
         raise SystemExit(f"{args.from_cv}: cross-validated on other bags than these")
+    return cv, parsed
+
+
+def _chosen(cv: dict[str, Any]) -> tuple[Candidate, dict[str, float], LegDetectorConfig]:
+    motion = cv.get("motion", {})
+    return (
+        Candidate(**cv["chosen"]["candidate"]),
+        {k: float(v) for k, v in cv["thresholds"].items()},
+        LegDetectorConfig(motion=MotionConfig(**{**motion, "lags": tuple(motion.get("lags", MotionConfig().lags))})),
+    )
+
+
+def run_fit(args: argparse.Namespace) -> TreeEnsemble:
+    """The ``fit`` command: the chosen candidate trained on every scan."""
+    hyper = Hyper(seed=args.seed)
+    cv, (cand, thresholds, cfg) = read_cv(args, "cv report", _chosen)
+    chosen, sources = cv["chosen"], bag_sources(args)
     examples = read_examples(args.pos, args.neg, args.label_topic, cand.augment, args.seed)
     xs, ys = [], []
     for v in [-1, *(-2 - j for j in range(cand.augment))]:
@@ -947,14 +979,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     q = sub.add_parser("fit", parents=[common], help="train the chosen candidate on every bag")
     q.add_argument("--from-cv", type=Path, default=None, help="the cv report naming the chosen candidate")
     q.add_argument("--out", type=Path, default=default_model_path())
-    args = ap.parse_args(argv)
-    if len(args.pos) < 2:
-        raise SystemExit("leave-one-bag-out needs two or more positive bags")
-    if args.command == "cv":
-        write_report(run_cv(args), args.json)
-    else:
-        run_fit(args)
-    return 0
+    return dispatch(ap.parse_args(argv), 2, "leave-one-bag-out", run_cv, run_fit)
 
 
 if __name__ == "__main__":  # pragma: no cover
