@@ -41,7 +41,7 @@ import numpy as np
 from .config import AssistantConfig, ConfigError
 from .control import KanayamaTracker, axes_to_command, joystick_direction
 from .danger import Discs, blocked_poses, free_goals, free_headings, guard_distance, predicted_danger_distance
-from .geometry import BoolArray, FloatArray, TimedPath, wrap_angle
+from .geometry import BoolArray, FloatArray, TimedPath, point_point_distances, wrap_angle
 from .intention import GoalModel, IntentionEstimate, IntentionEstimator
 from .monitors import AligningManoeuvre, BlindLaserMonitor, PoseJumpMonitor, ReferenceSmoother
 from .observation import (
@@ -635,8 +635,7 @@ class Assistant:
         bodies = scene.social.predicted_bodies(self._config.planner.person_radius, self.prediction_horizon)
         # A walker's body where it is now is kept apart too: the chair inside the swept body may leave it
         # (the guard's escape), but not toward the walker (sideways out of the sweep, into the body).
-        walking = np.hypot(bodies[:, 2] - bodies[:, 0], bodies[:, 3] - bodies[:, 1]) > 0.0
-        now = bodies[walking]
+        now = bodies[(scene.social.velocities != 0.0).any(axis=1)]
         now[:, 2:4] = now[:, 0:2]
         return _Guarded(_NO_CONTOURS, None, np.concatenate([bodies, now]))
 
@@ -746,9 +745,8 @@ class Assistant:
         radius = self._config.planner.person_radius
         points = scene.points
         if points is not None and points.shape[0]:
-            xy = people.poses[moving, :2]
-            d = np.hypot(points[:, None, 0] - xy[None, :, 0], points[:, None, 1] - xy[None, :, 1])
-            points = points[~(d < radius + WALKER_RETURNS).any(axis=1)]
+            on_walkers = point_point_distances(points, people.poses[moving, :2]) < radius + WALKER_RETURNS
+            points = points[~on_walkers.any(axis=1)]
         others = people.predicted_bodies(radius, self.prediction_horizon)[~moving]
         without = _Guarded(_NO_CONTOURS, None, others)
         v_safe = self._guarded_share(pose, *command, dataclasses.replace(scene, points=points), without)[1]
