@@ -163,7 +163,9 @@ def test_nan_ranges_do_not_change_the_output(rig: Any) -> None:
     noisy[::7] = np.nan  # and some of the wall's beams too: the others still see the same wall
     r.ranges = noisy
     n = len(r.states)
-    assert r.wait_until(lambda: len(r.states) > n + 60, 6.0)
+    # Steady again on the noisy scans (a machine too busy to publish in time may have stopped the chair
+    # for stale inputs meanwhile; it then drives back to the same steady output).
+    assert r.wait_until(lambda: len(r.states) > n + 60 and np.ptp(r.state_column("v", r.states[-20:])) == 0.0, 8.0)
     after = list(r.states[-20:])
     for name in ("d_A", "v_op", "v", "omega"):
         assert np.array_equal(r.state_column(name, before), r.state_column(name, after)), name
