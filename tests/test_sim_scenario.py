@@ -99,3 +99,65 @@ def test_a_replay_file_is_found_next_to_the_scenario(tmp_path: Path, shared_data
     f = _write(tmp_path, BASE + "replay: {file: traj/mini.txt}\n")
     world = load_scenario(f)
     assert world.replay.count > 0
+
+
+def test_a_replayed_person_walks_in_instead_of_appearing_out_of_nothing() -> None:
+    from wheelchair_assist.sim.loader import walk_in
+
+    dt = 0.1
+    xy = np.full((12, 2), np.nan)
+    vel = np.full((12, 2), np.nan)
+    xy[6:9] = [[1.0, 0.0], [1.1, 0.0], [1.2, 0.0]]  # the recording begins them at row 6, walking at 1 m/s
+    vel[6:9] = [1.0, 0.0]
+    a, v = walk_in(xy, vel, 3, dt)
+    assert np.isnan(a[:3]).all() and np.isnan(a[9:]).all()  # 3 rows before, nothing after
+    assert a[3:6] == pytest.approx(np.array([[0.7, 0.0], [0.8, 0.0], [0.9, 0.0]]))
+    assert v[3:6] == pytest.approx(np.tile([1.0, 0.0], (3, 1)))
+    assert np.array_equal(a[6:9], xy[6:9])  # the recorded rows are untouched
+    assert np.isnan(xy[:6]).all()  # and the input too
+    # where the recording has the person outside the region they were cut to, they walk in from there
+    recorded = xy.copy()
+    recorded[4:6] = [[0.5, 0.3], [0.75, 0.2]]
+    a2, _ = walk_in(xy, vel, 3, dt, recorded, np.where(np.isfinite(recorded), 1.0, np.nan))
+    assert a2[3] == pytest.approx([0.7, 0.0]) and a2[4:6] == pytest.approx(recorded[4:6])
+    # a track present from the first row, or no rows to add: as recorded
+    first = xy.copy()
+    first[0] = [5.0, 5.0]
+    a3, _ = walk_in(first, vel, 10, dt)
+    assert np.array_equal(a3[0], [5.0, 5.0])  # bridged from where it starts again
+    assert a3[1:6] == pytest.approx(np.array([[0.5 + 0.1 * k, 0.0] for k in range(5)]))
+    assert walk_in(xy, vel, 0, dt)[0] is xy
+
+
+def test_walk_in_is_checked(tmp_path: Path) -> None:
+    f = _write(tmp_path, BASE + "replay: {file: traj/crowds_zara01.txt, walk_in: -1}\n")
+    with pytest.raises(ConfigError, match="walk_in"):
+        load_scenario(f)
+
+
+@pytest.mark.data
+def test_no_replayed_person_of_the_crowd_appears_out_of_nothing(shared_data: Path) -> None:
+    """The recording's people appear where it begins them (its camera's edge, its annotation's start);
+    with ``walk_in`` (3 s by default) each is there, walking, 3 s before."""
+    from dataclasses import replace
+
+    from wheelchair_assist.config import from_mapping, read_yaml
+    from wheelchair_assist.sim.loader import read_replay, scenario_path
+    from wheelchair_assist.sim.schema import ScenarioSpec
+
+    world = load_scenario("crowd_zara01", data_dir=shared_data)
+    src = scenario_path("crowd_zara01")
+    spec = from_mapping(ScenarioSpec, read_yaml(src)).replay
+    assert spec is not None and spec.walk_in == 3.0
+    bare = read_replay(replace(spec, walk_in=0.0), src, shared_data, str(src), world.dt, world.steps).tracks
+    ours = world.replay
+    rows = round(3.0 / world.dt)
+    p0 = np.isfinite(bare.xy).all(axis=2)
+    p1 = np.isfinite(ours.xy).all(axis=2)
+    assert (p1 | ~p0).all()  # everyone recorded is still there
+    begins = [(k, i) for i in range(p0.shape[1]) for k in np.flatnonzero(p0[1:, i] & ~p0[:-1, i]) + 1 if k >= rows]
+    assert len(begins) > 5
+    for k, i in begins:
+        assert p1[k - rows : k, i].all()
+        step = np.hypot(*np.diff(ours.xy[k - rows : k + 1, i], axis=0).T)
+        assert step.max() < 2.5 * world.dt  # walking in, no jump (< 2.5 m/s)

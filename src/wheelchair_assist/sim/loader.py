@@ -88,8 +88,8 @@ def read_replay(
         tr = rec.tracks[pid]
         if tr.end < times[0] or tr.start > times[-1]:
             continue
-        xy = tr.position(times) @ rot.T + shift
-        vel = tr.velocity(times) @ rot.T
+        xy = recorded = tr.position(times) @ rot.T + shift
+        vel = recorded_vel = tr.velocity(times) @ rot.T
         if spec.region is not None:
             x0, y0, x1, y1 = spec.region
             inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
@@ -98,6 +98,7 @@ def read_replay(
         if not present.any():
             continue
         vel = np.where(present[:, None], vel, np.nan)
+        xy, vel = walk_in(xy, vel, round(spec.walk_in / dt), dt, recorded, recorded_vel)
         ids.append(pid + spec.id_offset)
         xys.append(xy)
         vels.append(vel)
@@ -107,6 +108,43 @@ def read_replay(
         np.array(ids, dtype=np.int64), np.stack(xys, axis=1), np.stack(vels, axis=1), reactive=spec.reactive
     )
     return ReplayedPeople(tracks, _replay_groups(spec, scenario, data_dir, source))
+
+
+def walk_in(
+    xy: FloatArray,
+    vel: FloatArray,
+    rows: int,
+    dt: float,
+    recorded: FloatArray | None = None,
+    recorded_vel: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """One person's track ``xy, vel (T, 2)`` (m, m/s; NaN where absent) with each of its beginnings
+    (an absent row, then a present one at row ``k > 0``) preceded by up to ``rows`` rows of the person
+    walking in: where the recording has them (``recorded``, ``recorded_vel (T, 2)``: the track before
+    it was cut to a region), there; elsewhere at the velocity of row ``k``, at row ``k - j`` at
+    ``xy[k] - j dt vel[k]``. Only absent rows are filled, so a track that pauses for less than ``rows``
+    rows is bridged from where it starts again."""
+    if rows <= 0:
+        return xy, vel
+    present: np.ndarray = np.asarray(np.isfinite(xy).all(axis=1), dtype=bool)
+    starts = np.flatnonzero(present[1:] & ~present[:-1]) + 1
+    if starts.size == 0:
+        return xy, vel
+    xy, vel = xy.copy(), vel.copy()
+    for k in starts:
+        j = np.arange(1, min(rows, int(k)) + 1)
+        rows_j = k - j
+        free = ~present[rows_j]
+        stop = int(np.argmin(free)) if not free.all() else free.size  # up to the previous present row
+        j, rows_j = j[:stop], rows_j[:stop]
+        v = np.nan_to_num(vel[k])
+        xy[rows_j] = xy[k] - (j * dt)[:, None] * v
+        vel[rows_j] = v
+        if recorded is not None and recorded_vel is not None:
+            known = np.isfinite(recorded[rows_j]).all(axis=1) & np.isfinite(recorded_vel[rows_j]).all(axis=1)
+            xy[rows_j[known]] = recorded[rows_j[known]]
+            vel[rows_j[known]] = recorded_vel[rows_j[known]]
+    return xy, vel
 
 
 def _replay_groups(spec: ReplaySpec, scenario: Path, data_dir: Path | None, source: str) -> tuple[tuple[int, ...], ...]:
@@ -155,5 +193,6 @@ __all__ = [
     "resolve_data_file",
     "scenario_path",
     "shipped_scenarios",
+    "walk_in",
     "world_from_spec",
 ]

@@ -127,7 +127,9 @@ class ReplaySpec:
     ``[xmin, ymin, xmax, ymax]`` (after the transform). ``groups_file`` lists walking groups by id.
     Replayed ids are offset by ``id_offset``. With ``reactive`` the recording seeds social-force people
     (they appear and leave as recorded, walk where the recording goes and react to the chair) instead of
-    being replayed as is.
+    being replayed as is. ``walk_in`` (s): a person appears this long before their track begins (or
+    begins again) in the trial, walking in at its first velocity, as one does from beyond a camera's view
+    or from before an annotation starts; ``0``: out of nothing, where the recording begins them.
     """
 
     file: str = ""
@@ -139,8 +141,11 @@ class ReplaySpec:
     groups_file: str | None = None
     id_offset: int = 1000
     reactive: bool = False
+    walk_in: float = 3.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.walk_in) and 0.0 <= self.walk_in <= 60.0):
+            raise ConfigError(f"walk_in must be in [0, 60] s, got {self.walk_in}", "walk_in")
         if not self.file:
             raise ConfigError("file must name a trajectory file (frame ped_id x y)", "file")
         if not (math.isfinite(self.frame_period) and self.frame_period > 0.0):
