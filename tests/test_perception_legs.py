@@ -283,3 +283,29 @@ def test_fit_reads_only_a_cv_report_of_the_same_bags(tmp_path: Path) -> None:
         train_legs.main(["fit", *bags, "--from-cv", str(tmp_path / "other.json")])
     with pytest.raises(SystemExit, match="needs 3 or more positive bags"):
         train_combined.main(["cv", *bags[:4], "--neg", str(tmp_path / "n.bag")])
+
+
+def test_a_models_jump_cap_holds_at_run_time_and_in_training() -> None:
+    """A model trained with the jumps to the neighbouring clusters capped (``jump_cap``) sees them
+    capped when it runs too: beyond the cap, how far the background is makes no difference."""
+    j = FEATURE_NAMES.index("jump_left")
+    feature = np.array([[j, -1, -1]])
+    threshold = np.array([[2.0, 0, 0]])
+    left, right = np.array([[1, 0, 0]]), np.array([[2, 0, 0]])
+    value = np.array([[0.0, 0.9, 0.1]])
+    x = np.zeros((2, NF))
+    x[:, j] = [1.5, 3.0]
+    plain = TreeEnsemble(feature, threshold, left, right, value)
+    assert plain.jump_cap is None and plain.leg_probability(x) == pytest.approx([0.9, 0.1])
+    capped = TreeEnsemble(feature, threshold, left, right, value, metadata={"jump_cap_m": 1.0})
+    assert capped.jump_cap == 1.0 and capped.leg_probability(x) == pytest.approx([0.9, 0.9])
+    pytest.importorskip("sklearn")
+    from wheelchair_assist.perception.train_legs import Candidate, _masked
+
+    cand = Candidate("gb", "all", jump_cap=0.5)
+    assert cand.label.endswith("/jump0.5")
+    m = _masked(x, cand)
+    assert m[:, j] == pytest.approx([0.5, 0.5]) and x[1, j] == 3.0  # a copy
+    assert _masked(x, Candidate("gb", "all")) is x
+    with pytest.raises(ValueError, match="jump_cap"):
+        Candidate("gb", "all", jump_cap=0.0)

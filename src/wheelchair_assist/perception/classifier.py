@@ -127,6 +127,13 @@ class TreeEnsemble(_StoredThresholds):
         return tuple(float(v) for v in lags) if lags else None
 
     @property
+    def jump_cap(self) -> float | None:
+        """The cap (m) of the jumps to the neighbouring clusters the model was trained with (stored as
+        ``jump_cap_m``; ``None``: the features' own, :data:`~.features.JUMP_CAP`)."""
+        cap = self.metadata.get("jump_cap_m")
+        return None if cap is None else float(cap)
+
+    @property
     def depth(self) -> int:
         """Upper bound on the number of steps from a root to a leaf (stored, else the node count)."""
         stored = self.metadata.get("max_depth")
@@ -137,6 +144,10 @@ class TreeEnsemble(_StoredThresholds):
         x = np.asarray(features, dtype=np.float32).astype(np.float64)
         if x.ndim != 2 or x.shape[1] != len(self.feature_names):
             raise ValueError(f"features must have shape (C, {len(self.feature_names)}), got {x.shape}")
+        cap = self.jump_cap
+        if cap is not None:
+            cols = [self.feature_names.index(n) for n in ("jump_left", "jump_right") if n in self.feature_names]
+            x[:, cols] = np.minimum(x[:, cols], cap)
         c, t = x.shape[0], self.n_trees
         node = np.zeros((c, t), dtype=np.int64)
         trees = np.broadcast_to(np.arange(t), (c, t))

@@ -54,6 +54,8 @@ FEATURE_NAMES: tuple[str, ...] = (
 N_FEATURES = len(FEATURE_NAMES)
 RADIUS_CAP = 5.0
 JUMP_CAP = 5.0
+#: The columns of the jumps to the neighbouring clusters (a model may cap them lower: ``jump_cap``).
+JUMP_COLUMNS: tuple[int, ...] = (FEATURE_NAMES.index("jump_left"), FEATURE_NAMES.index("jump_right"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,6 +294,7 @@ def cluster_means(points: FloatArray, members: IntArray, offsets: IntArray) -> F
 __all__ = [
     "FEATURE_NAMES",
     "JUMP_CAP",
+    "JUMP_COLUMNS",
     "N_FEATURES",
     "RADIUS_CAP",
     "Clusters",

@@ -50,7 +50,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +68,7 @@ from .train_legs import (
     Example,
     Held,
     Hyper,
+    _masked,
     _pool,
     _score,
     bag_sources,
@@ -139,26 +140,33 @@ def prepare(examples: list[Example], cfg: LegDetectorConfig, match: float) -> Da
     return Data(examples, clusters, x, y, feats)
 
 
-def _fit_pair(data: Data, excluded: set[int], hyper: Hyper) -> tuple[Any, Any]:
+def candidates(jump_cap: float | None) -> tuple[Candidate, Candidate]:
+    """The geometry and the motion model's candidates with the jumps capped at ``jump_cap`` (m; ``None``: not)."""
+    return replace(GEOMETRY, jump_cap=jump_cap), replace(MOTION, jump_cap=jump_cap)
+
+
+def _fit_pair(data: Data, excluded: set[int], hyper: Hyper, jump_cap: float | None) -> tuple[Any, Any]:
     """The geometry and the motion model trained on the folds not in ``excluded``."""
     keep = [e for e in data.examples if e.fold not in excluded]
     x = np.concatenate([data.x[id(e)] for e in keep])
     y = np.concatenate([data.y[id(e)] for e in keep])
-    return fit(x[:, :N_GEOMETRY], y, GEOMETRY, hyper), fit(x, y, MOTION, hyper)
+    geo, mot = candidates(jump_cap)
+    return fit(x[:, :N_GEOMETRY], y, geo, hyper), fit(x, y, mot, hyper)
 
 
 Pred = tuple[Example, FloatArray, FloatArray, np.ndarray]  # example, geometry and motion probabilities, known
 
 
-def _predict(data: Data, models: tuple[Any, Any], fold: int) -> list[Pred]:
+def _predict(data: Data, models: tuple[Any, Any], fold: int, jump_cap: float | None) -> list[Pred]:
+    geo, mot = candidates(jump_cap)
     out: list[Pred] = []
     for e in (e for e in data.examples if e.fold == fold):
         f = data.features[id(e)]
         if f.shape[0] == 0:
             out.append((e, np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)))
             continue
-        pg = np.asarray(models[0].predict_proba(f[:, :N_GEOMETRY])[:, 1])
-        pm = np.asarray(models[1].predict_proba(f)[:, 1])
+        pg = np.asarray(models[0].predict_proba(_masked(f[:, :N_GEOMETRY], geo))[:, 1])
+        pm = np.asarray(models[1].predict_proba(_masked(f, mot))[:, 1])
         out.append((e, pg, pm, (f[:, N_GEOMETRY:] != UNKNOWN).all(axis=1)))
     return out
 
@@ -283,6 +291,8 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     if not shifts or any(not v >= 0.0 for v in shifts):
         raise SystemExit(f"--shifts must be >= 0 (inf: the motion model alone), got {args.shifts}")
     grid = [st for st in COMBINED if st.shift in shifts]
+    cap = None if args.jump_cap in (None, "none") else float(args.jump_cap)
+    geo, mot = candidates(cap)  # checks the cap
     t0 = time.perf_counter()
     examples = read_examples(args.pos, args.neg, args.label_topic, 0, args.seed)
     data = prepare(examples, cfg, args.match)
@@ -291,6 +301,10 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     outer: dict[int, list[Pred]] = {}
     inner: dict[int, dict[int, list[Pred]]] = {}
     cache = None if args.cache is None or not args.cache.exists() else dict(np.load(args.cache))
+    if cache is not None:
+        stored = float(cache.pop("jump_cap_m", np.nan))
+        if (None if math.isnan(stored) else stored) != cap:
+            raise SystemExit(f"{args.cache}: predictions of models with the jumps capped at {stored:g} m, not {cap}")
     index = {id(e): i for i, e in enumerate(examples)}
     saved: dict[str, np.ndarray] = {}
 
@@ -303,7 +317,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
                 known = (f[:, N_GEOMETRY:] != UNKNOWN).all(axis=1)
                 out.append((e, cache[f"{key}_g_{i}"], cache[f"{key}_m_{i}"], known))
             return out
-        preds = _predict(data, _fit_pair(data, excluded, hyper), fold)
+        preds = _predict(data, _fit_pair(data, excluded, hyper, cap), fold, cap)
         for e, pg, pm, _ in preds:
             saved[f"{key}_g_{index[id(e)]}"], saved[f"{key}_m_{index[id(e)]}"] = pg, pm
         return preds
@@ -314,6 +328,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         print(f"fold {k}: models trained ({time.perf_counter() - t0:.0f} s)", flush=True)
     if cache is None and args.cache is not None:
         args.cache.parent.mkdir(parents=True, exist_ok=True)
+        saved["jump_cap_m"] = np.array(np.nan if cap is None else cap)
         np.savez_compressed(args.cache, **saved)  # type: ignore[arg-type]  # numpy's stubs
     report: dict[str, Any] = {
         "command": "train_combined cv",
@@ -322,7 +337,8 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "match_m": args.match,
         "max_false_people": args.max_false_people,
         "motion": asdict(cfg.motion),
-        "models": {"geometry": GEOMETRY.label, "motion": MOTION.label},
+        "models": {"geometry": geo.label, "motion": mot.label},
+        "jump_cap_m": cap,
         "settings": [asdict(s) for s in grid],
         "nested": {},
     }
@@ -377,35 +393,39 @@ def tab_mean(tab: Any, i: int, objective: str) -> float:
     return float(np.mean([getattr(tab.bags[b][i], objective) for b in tab.bags]))
 
 
-def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig]:
+def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig, float | None]:
     shipped, motion = cv["shipped"], cv["motion"]
+    cap = cv.get("jump_cap_m")
     return (
         Setting(**shipped["setting"]),
         {k: float(v) for k, v in shipped["thresholds"].items()},
         LegDetectorConfig(motion=MotionConfig(**{**motion, "lags": tuple(motion["lags"])})),
+        None if cap is None else float(cap),
     )
 
 
 def run_fit(args: argparse.Namespace) -> CombinedClassifier:
-    cv, (st, thresholds, cfg) = read_cv(args, "train_combined cv report", _shipped)
+    cv, (st, thresholds, cfg, cap) = read_cv(args, "train_combined cv report", _shipped)
     sources = bag_sources(args)
     if st.rule not in RULES or math.isinf(st.shift):
         raise SystemExit(f"{args.from_cv}: the chosen setting {st.label} is not a combination")
     hyper = Hyper(seed=args.seed)
     data = prepare(read_examples(args.pos, args.neg, args.label_topic, 0, args.seed), cfg, args.match)
-    geo, mot = _fit_pair(data, set(), hyper)
+    geo, mot = _fit_pair(data, set(), hyper, cap)
+    gc, mc = candidates(cap)
     common = {
         "segmentation": MOTION.segmentation,
         "resample_deg": None,
         "hyper": asdict(hyper),
         "match_m": args.match,
         "sources": sources,
+        "jump_cap_m": cap,
     }
     lags = list(cfg.motion.lags)
-    gm = export(geo, {**common, "candidate": asdict(GEOMETRY), "motion_lags": None}, FEATURE_NAMES)
+    gm = export(geo, {**common, "candidate": asdict(gc), "motion_lags": None}, FEATURE_NAMES)
     mm = export(
         mot,
-        {**common, "candidate": asdict(MOTION), "motion_lags": lags},
+        {**common, "candidate": asdict(mc), "motion_lags": lags},
         FEATURE_NAMES + motion_feature_names(cfg.motion.lags),
     )
     nested_report = cv["nested"]
@@ -431,8 +451,8 @@ def run_fit(args: argparse.Namespace) -> CombinedClassifier:
     model = CombinedClassifier(gm, mm, st.shift, st.rule == "known", meta)
     x = np.concatenate([data.features[id(e)] for e in data.examples])
     ref = combine_probabilities(
-        geo.predict_proba(x[:, :N_GEOMETRY])[:, 1],
-        mot.predict_proba(x)[:, 1],
+        geo.predict_proba(_masked(x[:, :N_GEOMETRY], gc))[:, 1],
+        mot.predict_proba(_masked(x, mc))[:, 1],
         st.shift,
         (x[:, N_GEOMETRY:] != UNKNOWN).all(axis=1) if st.rule == "known" else None,
     )
@@ -455,6 +475,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     q.add_argument("--singles", action=argparse.BooleanOptionalAction, default=True, help="score the single models too")
     q.add_argument("--cache", type=Path, default=None, help="held-out predictions: read if there, else written")
+    q.add_argument("--jump-cap", default="none", help="cap (m) of the jumps to the neighbouring clusters, or none")
     q = sub.add_parser("fit", parents=[common], help="train both models on every bag")
     q.add_argument("--from-cv", type=Path, default=None, help="the cv report")
     q.add_argument("--out", type=Path, default=default_model_path("legs_model_combined.npz"))

@@ -92,7 +92,7 @@ from ..io.rosbag1 import open_bag
 from .classifier import TreeEnsemble, default_model_path
 from .config import LegDetectorConfig, MotionConfig, TrackerConfig
 from .dataset import VALIDATION_PROFILES, LabelledScan, as_seen_by, labelled_recording, match_points, random_profile
-from .features import FEATURE_NAMES, Clusters, segment_scan
+from .features import FEATURE_NAMES, JUMP_CAP, JUMP_COLUMNS, Clusters, segment_scan
 from .legeval import LegScores, labelled_people
 from .legs import assemble
 from .motion import MotionHistory, motion_feature_names
@@ -133,8 +133,11 @@ class Candidate:
     segmentation: str = "runs"
     negatives: str = "margin"
     motion: bool = False
+    jump_cap: float | None = None
 
     def __post_init__(self) -> None:
+        if self.jump_cap is not None and not 0.0 < self.jump_cap <= JUMP_CAP:
+            raise ValueError(f"jump_cap must be in (0, {JUMP_CAP:g}] m or None, got {self.jump_cap!r}")
         if self.model not in ("gb", "rf"):
             raise ValueError(f"model must be gb or rf, got {self.model!r}")
         if self.features not in FEATURE_SETS:
@@ -148,7 +151,8 @@ class Candidate:
     def label(self) -> str:
         step = "native" if self.resample_deg is None else f"{self.resample_deg:g}deg"
         label = f"{self.model}/{self.features}/{step}/aug{self.augment}/{self.segmentation}/{self.negatives}"
-        return label + ("/motion" if self.motion else "")
+        label += "/motion" if self.motion else ""
+        return label + ("" if self.jump_cap is None else f"/jump{self.jump_cap:g}")
 
     @property
     def resample_rad(self) -> float | None:
@@ -250,12 +254,15 @@ def example_rows(
 
 
 def _masked(x: FloatArray, cand: Candidate) -> FloatArray:
-    """``x`` with the features the candidate's set leaves out held at 0 (no tree splits on them)."""
+    """``x`` with the features the candidate's set leaves out held at 0 (no tree splits on them) and
+    the jumps to the neighbouring clusters capped at its ``jump_cap`` (m)."""
     drop = [FEATURE_NAMES.index(n) for n in FEATURE_SETS[cand.features]]
-    if not drop:
+    if not drop and cand.jump_cap is None:
         return x
     out = x.copy()
     out[:, drop] = 0.0
+    if cand.jump_cap is not None:
+        out[:, JUMP_COLUMNS] = np.minimum(out[:, JUMP_COLUMNS], cand.jump_cap)
     return out
 
 
@@ -728,8 +735,11 @@ def _evaluate_all(
 def _grid(args: argparse.Namespace) -> list[Candidate]:
     steps: list[float | None] = [None if s in ("none", "native") else float(s) for s in args.resample_deg]
     motion = [{"none": False, "lags": True}[v] for v in args.motion]
-    grid = itertools.product(args.model, args.features, steps, args.augment, args.segmentation, args.negatives, motion)
-    return [Candidate(m, f, r, a, g, n, mo) for m, f, r, a, g, n, mo in grid]
+    caps: list[float | None] = [None if s == "none" else float(s) for s in args.jump_cap]
+    grid = itertools.product(
+        args.model, args.features, steps, args.augment, args.segmentation, args.negatives, motion, caps
+    )
+    return [Candidate(m, f, r, a, g, n, mo, j) for m, f, r, a, g, n, mo, j in grid]
 
 
 def run_cv(args: argparse.Namespace) -> dict[str, Any]:
@@ -936,6 +946,7 @@ def run_fit(args: argparse.Namespace) -> TreeEnsemble:
         "resample_deg": cand.resample_deg,
         "segmentation": cand.segmentation,
         "motion_lags": list(cfg.motion.lags) if cand.motion else None,
+        "jump_cap_m": cand.jump_cap,
         "candidate": asdict(cand),
         "hyper": asdict(hyper),
         "match_m": args.match,
@@ -973,6 +984,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--motion", nargs="+", choices=["none", "lags"], default=["none", "lags"], help="displacement features"
     )
     q.add_argument("--motion-lags", nargs="+", type=float, default=list(MotionConfig().lags), help="their lags (s)")
+    q.add_argument(
+        "--jump-cap", nargs="+", default=["none"], help="caps (m) of the jumps to the neighbouring clusters, or none"
+    )
     q.add_argument("--max-false-people", type=float, default=0.15, help="per people-free scan")
     q.add_argument("--jobs", type=int, default=1, help="candidates evaluated at once (processes)")
     q.add_argument("--json", type=Path, default=None, help="write the report")
