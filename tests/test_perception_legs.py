@@ -309,3 +309,34 @@ def test_a_models_jump_cap_holds_at_run_time_and_in_training() -> None:
     assert _masked(x, Candidate("gb", "all")) is x
     with pytest.raises(ValueError, match="jump_cap"):
         Candidate("gb", "all", jump_cap=0.0)
+
+
+def test_the_combined_models_geometry_part_also_learns_from_copies_in_smaller_rooms() -> None:
+    """``train_combined --augment K``: the geometry model is trained on each scan's K training copies
+    too (another laser, and in one copy of two a wall behind the legs), the motion model on the scans."""
+    pytest.importorskip("sklearn")
+    from wheelchair_assist.perception.dataset import LabelledScan, as_seen_by, random_profile
+    from wheelchair_assist.perception.train_combined import N_GEOMETRY, _fit_pair, candidates, prepare
+    from wheelchair_assist.perception.train_legs import Example, Hyper
+
+    rng = np.random.default_rng(1)
+    examples = []
+    for fold in range(3):
+        for k in range(4):
+            legs, radii = person((2.0 + 0.3 * k, 0.2 * fold))
+            clutter = np.array([[1.5, 1.5], [1.6, -1.8]])  # two poles beyond the labelled arc
+            scan = synthetic_scan(
+                np.vstack([legs, clutter]), np.concatenate([radii, [0.03, 0.03]]), noise=0.005, rng=rng
+            )
+            s = LabelledScan(scan, legs, f"bag{fold}", "/scan", k, True)
+            copies = [
+                dataclasses.replace(s, scan=as_seen_by(scan, random_profile(rng), rng, 2.6), augmented=True)
+                for _ in range(2)
+            ]
+            examples.append(Example(s, f"bag{fold}", fold, copies))
+    data = prepare(examples, LegDetectorConfig(), 0.1)
+    for e in examples:
+        assert data.copy_x[id(e)].shape[1] == N_GEOMETRY and data.copy_y[id(e)].sum() >= 2  # legs in the copies
+    geo, mot = _fit_pair(data, {0}, Hyper(gb_trees=5, gb_depth=2), None)
+    assert geo.n_features_in_ == N_GEOMETRY and mot.n_features_in_ > N_GEOMETRY
+    assert candidates(None, 2)[0].augment == 2 and candidates(None, 2)[1].augment == 0

@@ -177,3 +177,22 @@ def test_euclidean_clusters_join_a_far_leg_seen_on_both_sides_of_a_near_pole() -
     assert eucl.features[far, F["n_points"]] == eucl.sizes[far]
     with pytest.raises(ValueError, match="euclidean or runs"):
         segment_scan(scan, method="nearest")
+
+
+def test_a_scan_seen_in_a_smaller_room_has_a_wall_behind_its_legs() -> None:
+    from wheelchair_assist.perception.dataset import LaserProfile, as_seen_by, walled
+
+    scan = synthetic_scan(np.array([[2.0, 0.0]]), np.array([0.06]), n_beams=360)  # a leg in open space
+    assert scan.n_dropped > 0  # the beams past the leg return nothing
+    room = walled(scan, 3.0, 0.0, np.random.default_rng(0))
+    assert room.size == room.n_beams == scan.n_beams and room.n_dropped == 0
+    assert room.ranges.max() == pytest.approx(3.0)
+    kept = np.isin(room.index, scan.index)
+    assert np.array_equal(room.ranges[scan.index], np.minimum(scan.ranges, 3.0))
+    assert room.angles[scan.index] == pytest.approx(scan.angles) and (~kept).any()
+    # the leg is still there, its neighbours now a wall 1 m behind it instead of open space
+    near = segment_scan(room)
+    leg = int(np.argmin(near.features[:, F["distance"]]))
+    assert near.features[leg, F["jump_left"]] == pytest.approx(1.0 + 0.06, abs=0.1)
+    far = as_seen_by(scan, LaserProfile("w", wall_gap=(0.5, 0.5)), np.random.default_rng(0), farthest=2.0)
+    assert far.ranges.max() == pytest.approx(2.5)

@@ -190,13 +190,17 @@ def labelled_recording(
 class LaserProfile:
     """How another laser would see a scan: Gaussian range noise of standard deviation ``noise`` (m),
     no return beyond ``range_max`` (m), a share ``dropout`` of the beams without return, and only
-    every ``decimate``-th beam (a coarser angular step)."""
+    every ``decimate``-th beam (a coarser angular step). With ``wall_gap`` ``(lo, hi)`` (m) the scan is
+    also seen in a smaller room: a wall all round the laser at the farthest labelled leg's range (at
+    least 1 m) plus a gap drawn in ``[lo, hi]``, which every beam that went farther (or returned
+    nothing) now hits, as in a corridor, where people stand in front of walls rather than of open space."""
 
     name: str
     noise: float = 0.0
     range_max: float = math.inf
     dropout: float = 0.0
     decimate: int = 1
+    wall_gap: tuple[float, float] | None = None
 
 
 #: The other lasers the cross-validation also scores the held-out bags through (see ``train_legs``):
@@ -205,11 +209,34 @@ class LaserProfile:
 VALIDATION_PROFILES: tuple[LaserProfile, ...] = (
     LaserProfile("short-noisy", noise=0.015, range_max=5.6, dropout=0.02),
     LaserProfile("coarse", noise=0.01, decimate=2),
+    LaserProfile("walled", noise=0.01, wall_gap=(0.3, 2.0)),
 )
 
 
-def as_seen_by(scan: LaserScan, profile: LaserProfile, rng: np.random.Generator) -> LaserScan:
-    """A copy of ``scan`` as the laser ``profile`` would give it (see :class:`LaserProfile`)."""
+def walled(scan: LaserScan, wall: float, noise: float, rng: np.random.Generator) -> LaserScan:
+    """``scan`` in a round room of radius ``wall`` (m): every beam's range at most ``wall`` (plus
+    Gaussian noise of ``noise`` m on the wall), the beams that returned nothing on the wall too."""
+    wall = min(wall, scan.range_max)
+    if scan.size == 0:
+        return scan
+    inc = scan.angle_increment
+    angle0 = float(scan.angles[0]) - int(scan.index[0]) * inc
+    ranges = wall + rng.normal(0.0, 1.0, scan.n_beams) * noise
+    ranges[scan.index] = np.minimum(scan.ranges, ranges[scan.index])
+    return replace(
+        scan,
+        ranges=ranges,
+        angles=np.asarray(angle0 + inc * np.arange(scan.n_beams), dtype=np.float64),
+        index=np.arange(scan.n_beams, dtype=np.int64),
+        n_dropped=0,
+    )
+
+
+def as_seen_by(scan: LaserScan, profile: LaserProfile, rng: np.random.Generator, farthest: float = 0.0) -> LaserScan:
+    """A copy of ``scan`` as the laser ``profile`` would give it (see :class:`LaserProfile`);
+    ``farthest``: the range (m) of the scan's farthest labelled leg, which a wall stays behind."""
+    if profile.wall_gap is not None:
+        scan = walled(scan, max(farthest, 1.0) + float(rng.uniform(*profile.wall_gap)), profile.noise, rng)
     keep = scan.index % profile.decimate == 0
     r = scan.ranges[keep] + rng.normal(0.0, 1.0, int(keep.sum())) * profile.noise
     ok = (r <= profile.range_max) & (rng.random(r.size) >= profile.dropout) & (r > scan.range_min)
@@ -232,13 +259,15 @@ def as_seen_by(scan: LaserScan, profile: LaserProfile, rng: np.random.Generator)
 
 def random_profile(rng: np.random.Generator, max_noise: float = 0.02) -> LaserProfile:
     """A laser drawn at random for training copies: noise in ``[0, max_noise]`` m, a range limit in
-    [4, 11] m, up to 5% dropouts, every beam (2 in 3) or every second beam (1 in 3)."""
+    [4, 11] m, up to 5% dropouts, every beam (2 in 3) or every second beam (1 in 3), and in one copy
+    of two a wall 0.3-3 m behind the farthest labelled leg (:class:`LaserProfile`)."""
     return LaserProfile(
         "random",
         noise=float(rng.uniform(0.0, max_noise)),
         range_max=float(rng.uniform(4.0, 11.0)),
         dropout=float(rng.uniform(0.0, 0.05)),
         decimate=int(rng.choice([1, 1, 2])),
+        wall_gap=(0.3, 3.0) if rng.random() < 0.5 else None,
     )
 
 

@@ -126,32 +126,44 @@ class Data:
     x: dict[int, FloatArray]  # training rows (R, F + L)
     y: dict[int, np.ndarray]
     features: dict[int, FloatArray]  # every cluster (C, F + L)
+    copy_x: dict[int, FloatArray]  # the geometry model's extra rows from the training copies (R', F)
+    copy_y: dict[int, np.ndarray]
 
 
 def prepare(examples: list[Example], cfg: LegDetectorConfig, match: float) -> Data:
-    """Segment every recorded scan, add its displacements, make its training rows."""
+    """Segment every recorded scan, add its displacements, make its training rows; the geometric rows
+    of its training copies (other lasers, smaller rooms: :func:`~.dataset.random_profile`) too."""
     clusters = {id(e): segment(e.scan, None, cfg, MOTION.segmentation) for e in examples}
     motion = motion_rows(examples, clusters, -1, cfg)
-    x, y, feats = {}, {}, {}
+    x, y, feats, cx, cy = {}, {}, {}, {}, {}
     for e in examples:
         cl, m = clusters[id(e)], motion[id(e)]
         x[id(e)], y[id(e)] = example_rows(e.scan, cl, match, MOTION.negatives, m)
         feats[id(e)] = np.hstack([cl.features, m])
-    return Data(examples, clusters, x, y, feats)
+        rows = [
+            example_rows(c, segment(c, None, cfg, GEOMETRY.segmentation), match, GEOMETRY.negatives) for c in e.copies
+        ]
+        cx[id(e)] = np.concatenate([r[0] for r in rows]) if rows else np.zeros((0, N_GEOMETRY))
+        cy[id(e)] = np.concatenate([r[1] for r in rows]) if rows else np.zeros(0, int)
+    return Data(examples, clusters, x, y, feats, cx, cy)
 
 
-def candidates(jump_cap: float | None) -> tuple[Candidate, Candidate]:
-    """The geometry and the motion model's candidates with the jumps capped at ``jump_cap`` (m; ``None``: not)."""
-    return replace(GEOMETRY, jump_cap=jump_cap), replace(MOTION, jump_cap=jump_cap)
+def candidates(jump_cap: float | None, augment: int = 0) -> tuple[Candidate, Candidate]:
+    """The geometry and the motion model's candidates with the jumps capped at ``jump_cap`` (m; ``None``:
+    not), the geometry model also trained on ``augment`` copies of each scan."""
+    return replace(GEOMETRY, jump_cap=jump_cap, augment=augment), replace(MOTION, jump_cap=jump_cap)
 
 
 def _fit_pair(data: Data, excluded: set[int], hyper: Hyper, jump_cap: float | None) -> tuple[Any, Any]:
-    """The geometry and the motion model trained on the folds not in ``excluded``."""
+    """The geometry and the motion model trained on the folds not in ``excluded`` (the geometry model
+    on their training copies too)."""
     keep = [e for e in data.examples if e.fold not in excluded]
     x = np.concatenate([data.x[id(e)] for e in keep])
     y = np.concatenate([data.y[id(e)] for e in keep])
-    geo, mot = candidates(jump_cap)
-    return fit(x[:, :N_GEOMETRY], y, geo, hyper), fit(x, y, mot, hyper)
+    gx = np.concatenate([x[:, :N_GEOMETRY], *(data.copy_x[id(e)] for e in keep)])
+    gy = np.concatenate([y, *(data.copy_y[id(e)] for e in keep)])
+    geo, mot = candidates(jump_cap, len(keep[0].copies) if keep else 0)
+    return fit(gx, gy, geo, hyper), fit(x, y, mot, hyper)
 
 
 Pred = tuple[Example, FloatArray, FloatArray, np.ndarray]  # example, geometry and motion probabilities, known
@@ -292,9 +304,11 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         raise SystemExit(f"--shifts must be >= 0 (inf: the motion model alone), got {args.shifts}")
     grid = [st for st in COMBINED if st.shift in shifts]
     cap = None if args.jump_cap in (None, "none") else float(args.jump_cap)
-    geo, mot = candidates(cap)  # checks the cap
+    if args.augment < 0:
+        raise SystemExit(f"--augment must be >= 0, got {args.augment}")
+    geo, mot = candidates(cap, args.augment)  # checks the cap
     t0 = time.perf_counter()
-    examples = read_examples(args.pos, args.neg, args.label_topic, 0, args.seed)
+    examples = read_examples(args.pos, args.neg, args.label_topic, args.augment, args.seed)
     data = prepare(examples, cfg, args.match)
     print(f"read and segmented {len(examples)} scans in {time.perf_counter() - t0:.0f} s", flush=True)
     folds = sorted({e.fold for e in examples})
@@ -303,8 +317,12 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     cache = None if args.cache is None or not args.cache.exists() else dict(np.load(args.cache))
     if cache is not None:
         stored = float(cache.pop("jump_cap_m", np.nan))
-        if (None if math.isnan(stored) else stored) != cap:
-            raise SystemExit(f"{args.cache}: predictions of models with the jumps capped at {stored:g} m, not {cap}")
+        copies = int(cache.pop("augment", 0))
+        if (None if math.isnan(stored) else stored) != cap or copies != args.augment:
+            raise SystemExit(
+                f"{args.cache}: predictions of models with the jumps capped at {stored:g} m and {copies} "
+                f"training copies, not {cap} and {args.augment}"
+            )
     index = {id(e): i for i, e in enumerate(examples)}
     saved: dict[str, np.ndarray] = {}
 
@@ -329,6 +347,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     if cache is None and args.cache is not None:
         args.cache.parent.mkdir(parents=True, exist_ok=True)
         saved["jump_cap_m"] = np.array(np.nan if cap is None else cap)
+        saved["augment"] = np.array(args.augment)
         np.savez_compressed(args.cache, **saved)  # type: ignore[arg-type]  # numpy's stubs
     report: dict[str, Any] = {
         "command": "train_combined cv",
@@ -339,6 +358,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "motion": asdict(cfg.motion),
         "models": {"geometry": geo.label, "motion": mot.label},
         "jump_cap_m": cap,
+        "augment": args.augment,
         "settings": [asdict(s) for s in grid],
         "nested": {},
     }
@@ -393,7 +413,7 @@ def tab_mean(tab: Any, i: int, objective: str) -> float:
     return float(np.mean([getattr(tab.bags[b][i], objective) for b in tab.bags]))
 
 
-def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig, float | None]:
+def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig, float | None, int]:
     shipped, motion = cv["shipped"], cv["motion"]
     cap = cv.get("jump_cap_m")
     return (
@@ -401,18 +421,19 @@ def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetector
         {k: float(v) for k, v in shipped["thresholds"].items()},
         LegDetectorConfig(motion=MotionConfig(**{**motion, "lags": tuple(motion["lags"])})),
         None if cap is None else float(cap),
+        int(cv.get("augment", 0)),
     )
 
 
 def run_fit(args: argparse.Namespace) -> CombinedClassifier:
-    cv, (st, thresholds, cfg, cap) = read_cv(args, "train_combined cv report", _shipped)
+    cv, (st, thresholds, cfg, cap, augment) = read_cv(args, "train_combined cv report", _shipped)
     sources = bag_sources(args)
     if st.rule not in RULES or math.isinf(st.shift):
         raise SystemExit(f"{args.from_cv}: the chosen setting {st.label} is not a combination")
     hyper = Hyper(seed=args.seed)
-    data = prepare(read_examples(args.pos, args.neg, args.label_topic, 0, args.seed), cfg, args.match)
+    data = prepare(read_examples(args.pos, args.neg, args.label_topic, augment, args.seed), cfg, args.match)
     geo, mot = _fit_pair(data, set(), hyper, cap)
-    gc, mc = candidates(cap)
+    gc, mc = candidates(cap, augment)
     common = {
         "segmentation": MOTION.segmentation,
         "resample_deg": None,
@@ -476,6 +497,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     q.add_argument("--singles", action=argparse.BooleanOptionalAction, default=True, help="score the single models too")
     q.add_argument("--cache", type=Path, default=None, help="held-out predictions: read if there, else written")
     q.add_argument("--jump-cap", default="none", help="cap (m) of the jumps to the neighbouring clusters, or none")
+    q.add_argument(
+        "--augment", type=int, default=0, help="training copies of each scan for the geometry model (train_legs)"
+    )
     q = sub.add_parser("fit", parents=[common], help="train both models on every bag")
     q.add_argument("--from-cv", type=Path, default=None, help="the cv report")
     q.add_argument("--out", type=Path, default=default_model_path("legs_model_combined.npz"))

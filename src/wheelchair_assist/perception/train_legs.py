@@ -213,8 +213,9 @@ def read_examples(pos: Sequence[Path], neg: Sequence[Path], label_topic: str, au
         for s in scans:
             fold = i if want_positive else min(int(n_folds * (s.scan.stamp - t.min()) / span), n_folds - 1)
             rng = np.random.default_rng([seed, i, zlib.crc32(s.topic.encode()), s.order])
-            copies = [_copy(s, as_seen_by(s.scan, random_profile(rng), rng)) for _ in range(augment)]
-            views = [_copy(s, as_seen_by(s.scan, p, rng)) for p in VALIDATION_PROFILES]
+            far = float(np.hypot(*s.labels.T).max()) if s.labels.shape[0] else 0.0
+            copies = [_copy(s, as_seen_by(s.scan, random_profile(rng), rng, far)) for _ in range(augment)]
+            views = [_copy(s, as_seen_by(s.scan, p, rng, far)) for p in VALIDATION_PROFILES]
             out.append(Example(s, Path(path).name, fold, copies, views))
     return out
 
