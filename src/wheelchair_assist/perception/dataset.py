@@ -203,9 +203,10 @@ class LaserProfile:
     wall_gap: tuple[float, float] | None = None
 
 
-#: The other lasers the cross-validation also scores the held-out bags through (see ``train_legs``):
-#: a short-range noisy one like the outdoor bag's (5.6 m, 1.5 cm, 2% dropouts) and one with half
-#: the angular resolution.
+#: The other views the cross-validation also scores the held-out bags through (see ``train_legs``):
+#: a short-range noisy laser like the outdoor bag's (5.6 m, 1.5 cm, 2% dropouts), one with half the
+#: angular resolution, and the recording's laser in a smaller room (a wall 0.3-2 m behind the people:
+#: the bags' people walk in open space, with no return or a far one beside their legs).
 VALIDATION_PROFILES: tuple[LaserProfile, ...] = (
     LaserProfile("short-noisy", noise=0.015, range_max=5.6, dropout=0.02),
     LaserProfile("coarse", noise=0.01, decimate=2),
@@ -214,8 +215,9 @@ VALIDATION_PROFILES: tuple[LaserProfile, ...] = (
 
 
 def walled(scan: LaserScan, wall: float, noise: float, rng: np.random.Generator) -> LaserScan:
-    """``scan`` in a round room of radius ``wall`` (m): every beam's range at most ``wall`` (plus
-    Gaussian noise of ``noise`` m on the wall), the beams that returned nothing on the wall too."""
+    """``scan`` in a round room of radius ``wall`` (m): every beam's range at most ``wall`` (the wall's
+    surface rough by Gaussian ``noise`` m, before any laser noise), the beams that returned nothing on
+    the wall too."""
     wall = min(wall, scan.range_max)
     if scan.size == 0:
         return scan
