@@ -86,6 +86,17 @@ def test_eval_velocity_on_simulated_walkers(tmp_path: Path) -> None:
     assert both["found_standing"] > moving["found_standing"] + 0.3 and both["found_walking"] > 0.75
 
 
+def test_eval_walls_puts_a_standing_person_in_front_of_walls(tmp_path: Path) -> None:
+    r = _run(["eval", "walls", "--classifier", "rule", "--scans", "20"], tmp_path / "w.json")
+    gaps = [g["gap_m"] for g in r["gaps"]]
+    assert gaps == [0.3, 0.5, 1.0, 1.5, 2.0, 3.0, None]  # None: no wall within the laser's range
+    assert all(g["found"] >= 0.85 for g in r["gaps"])  # the rule looks at the legs' shape only
+    assert all(0.0 <= g["leg_probability_median"] <= 1.0 for g in r["gaps"])
+    again = _run(["eval", "walls", "--classifier", "rule", "--scans", "20"], tmp_path / "w2.json")
+    assert again["gaps"] == r["gaps"]  # seeded
+    assert main(["eval", "walls", "--distance", "0.1"]) == 2
+
+
 def test_eval_tracking_with_odometry_on_a_synthetic_bag(tmp_path: Path) -> None:
     bag = tmp_path / "follow.bag"
     write_following_bag(bag, seconds=8.0)

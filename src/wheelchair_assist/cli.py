@@ -143,6 +143,11 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 cfg=cfg,
             )
             text = ev.render_velocity(report)
+        elif args.what == "walls":
+            report = ev.eval_walls(
+                distance=args.distance, scans=args.scans, seed=args.seed, classifier=args.classifier, cfg=cfg
+            )
+            text = ev.render_walls(report)
         elif args.what == "localization":
             report = ev.eval_localization(
                 args.log,
@@ -228,6 +233,11 @@ def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     q.add_argument("--seconds", type=float, default=60.0)
     q.add_argument("--walkers", type=int, default=4)
     q.add_argument("--standing", type=int, default=2)
+    q.add_argument("--seed", type=int, default=0)
+
+    q = what.add_parser("walls", parents=[common, classifier], help="a standing person found in front of walls")
+    q.add_argument("--distance", type=float, default=2.5, help="the person's distance from the laser (m)")
+    q.add_argument("--scans", type=int, default=60, help="scans per wall distance")
     q.add_argument("--seed", type=int, default=0)
 
     q = what.add_parser("localization", parents=[common], help="odometry with drift, alone and corrected by ICP")

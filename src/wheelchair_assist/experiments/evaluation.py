@@ -672,6 +672,78 @@ def eval_velocity(
     }
 
 
+#: The gaps (m) between a standing person and the wall behind them that ``eval walls`` tries
+#: (``inf``: no wall within the laser's range).
+WALL_GAPS: tuple[float, ...] = (0.3, 0.5, 1.0, 1.5, 2.0, 3.0, math.inf)
+
+
+def eval_walls(
+    *,
+    distance: float = 2.5,
+    gaps: Sequence[float] = WALL_GAPS,
+    scans: int = 60,
+    seed: int = 0,
+    classifier: str = "model",
+    cfg: PerceptionConfig | None = None,
+) -> Report:
+    """People in front of walls: a person standing ``distance`` m in front of a still laser (the
+    simulator's URG-04LX model) with a wall ``gap`` m behind them, for each of ``gaps``; ``scans``
+    scans each, the person facing a random way in each (seeded). Per gap: the share of scans in which
+    the detector finds the person (a person within 0.3 m of the truth) and the median leg probability
+    of the clusters within 0.25 m of them. The labelled bags' people walk in open space, so this is what
+    their cross-validation cannot show."""
+    from ..sim.config import LaserConfig
+    from ..sim.laser import Laser
+
+    laser = Laser(LaserConfig())
+    if not 0.5 <= distance <= laser.config.max_range - 0.5:
+        raise DataFormatError(f"walls: the person's distance must be in [0.5, {laser.config.max_range - 0.5:g}] m")
+    if scans < 1 or seed < 0 or not all(g > 0.0 for g in gaps):
+        raise DataFormatError("walls: scans must be >= 1, the seed >= 0 and every gap > 0 m")
+    clf, name = load_classifier(classifier)
+    pc = PerceptionConfig() if cfg is None else cfg
+    truth = np.array([[distance, 0.0]])
+    rows = []
+    for i, gap in enumerate(gaps):
+        detector = LegDetector(pc.legs, clf)
+        rng = np.random.default_rng([seed, i])
+        walls = np.zeros((0, 4)) if not math.isfinite(gap) else np.array([[distance + gap, -6.0, distance + gap, 6.0]])
+        found, probs = 0, []
+        for k in range(scans):
+            heading = np.array([rng.uniform(-math.pi, math.pi)])
+            r = laser.scan(np.zeros(3), walls, truth, heading, rng)
+            scan = LaserScan.from_ranges(r, laser.angles, laser.config.min_range, laser.config.max_range, stamp=0.1 * k)
+            det = detector.detect(scan)
+            near = np.hypot(*(det.clusters.centroids - truth[0]).T) < 0.25
+            probs.extend(det.probability[near].tolist())
+            found += int(det.n_people > 0 and bool((np.hypot(*(det.people_xy - truth[0]).T) < 0.3).any()))
+        rows.append(
+            {
+                "gap_m": gap if math.isfinite(gap) else None,
+                "found": found / scans,
+                "leg_probability_median": float(np.median(probs)) if probs else math.nan,
+            }
+        )
+    return {"command": "walls", "classifier": name, "distance_m": distance, "scans": scans, "seed": seed, "gaps": rows}
+
+
+def render_walls(r: Report) -> str:
+    rows = [
+        [
+            "none in range" if g["gap_m"] is None else f"{g['gap_m']:g} m",
+            f"{g['found']:.2f}",
+            f"{g['leg_probability_median']:.2f}",
+        ]
+        for g in r["gaps"]
+    ]
+    head = (
+        f"a person standing {r['distance_m']:g} m from a still laser, a wall behind them ({r['classifier']}; "
+        f"{r['scans']} scans per gap, seed {r['seed']})"
+    )
+    header = ["wall behind the person", "scans with the person found", "median leg probability"]
+    return head + "\n" + table(rows, header)
+
+
 def render_velocity(r: Report) -> str:
     rows = [
         ["people found (truth within 0.5 m of a confirmed track)", f"{r['found']:.3f}"],
@@ -947,6 +1019,7 @@ __all__ = [
     "eval_scanmatch",
     "eval_tracking",
     "eval_velocity",
+    "eval_walls",
     "load_classifier",
     "read_scan_log",
     "render_groups",
@@ -956,6 +1029,7 @@ __all__ = [
     "render_scanmatch",
     "render_tracking",
     "render_velocity",
+    "render_walls",
     "replay_localization",
     "table",
     "trajectory_errors",

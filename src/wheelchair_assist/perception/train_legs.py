@@ -43,7 +43,8 @@ theirs from their own earlier views and copies.
 
 **Cross-validation (``cv``).** Fold ``k`` holds out positive bag ``k`` and the ``k``-th sixth (by
 time) of the people-free bag, every laser of it; the model is trained on the rest and scores the
-held-out scans, as recorded and as two other lasers would see them (:data:`~.dataset.VALIDATION_PROFILES`).
+held-out scans, as recorded, as two other lasers would see them and in a smaller room (a wall behind
+the people, :data:`~.dataset.VALIDATION_PROFILES`).
 Scores are those of :mod:`~.legeval` (every false leg in a labelled scan counts, the room's clutter
 included; outside the labelled arc, one in front of a still laser's background, something that moved,
 is not scored, and the ``strict_*`` figures count it too). A held-out bag's leg threshold is chosen
