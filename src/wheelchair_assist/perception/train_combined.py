@@ -50,7 +50,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +68,7 @@ from .train_legs import (
     Example,
     Held,
     Hyper,
+    _masked,
     _pool,
     _score,
     bag_sources,
@@ -125,40 +126,59 @@ class Data:
     x: dict[int, FloatArray]  # training rows (R, F + L)
     y: dict[int, np.ndarray]
     features: dict[int, FloatArray]  # every cluster (C, F + L)
+    copy_x: dict[int, FloatArray]  # the geometry model's extra rows from the training copies (R', F)
+    copy_y: dict[int, np.ndarray]
 
 
 def prepare(examples: list[Example], cfg: LegDetectorConfig, match: float) -> Data:
-    """Segment every recorded scan, add its displacements, make its training rows."""
+    """Segment every recorded scan, add its displacements, make its training rows; the geometric rows
+    of its training copies (other lasers, smaller rooms: :func:`~.dataset.random_profile`) too."""
     clusters = {id(e): segment(e.scan, None, cfg, MOTION.segmentation) for e in examples}
     motion = motion_rows(examples, clusters, -1, cfg)
-    x, y, feats = {}, {}, {}
+    x, y, feats, cx, cy = {}, {}, {}, {}, {}
     for e in examples:
         cl, m = clusters[id(e)], motion[id(e)]
         x[id(e)], y[id(e)] = example_rows(e.scan, cl, match, MOTION.negatives, m)
         feats[id(e)] = np.hstack([cl.features, m])
-    return Data(examples, clusters, x, y, feats)
+        rows = [
+            example_rows(c, segment(c, None, cfg, GEOMETRY.segmentation), match, GEOMETRY.negatives) for c in e.copies
+        ]
+        cx[id(e)] = np.concatenate([r[0] for r in rows]) if rows else np.zeros((0, N_GEOMETRY))
+        cy[id(e)] = np.concatenate([r[1] for r in rows]) if rows else np.zeros(0, int)
+    return Data(examples, clusters, x, y, feats, cx, cy)
 
 
-def _fit_pair(data: Data, excluded: set[int], hyper: Hyper) -> tuple[Any, Any]:
-    """The geometry and the motion model trained on the folds not in ``excluded``."""
+def candidates(jump_cap: float | None, augment: int = 0) -> tuple[Candidate, Candidate]:
+    """The geometry and the motion model's candidates with the jumps capped at ``jump_cap`` (m; ``None``:
+    not), the geometry model also trained on ``augment`` copies of each scan."""
+    return replace(GEOMETRY, jump_cap=jump_cap, augment=augment), replace(MOTION, jump_cap=jump_cap)
+
+
+def _fit_pair(data: Data, excluded: set[int], hyper: Hyper, jump_cap: float | None) -> tuple[Any, Any]:
+    """The geometry and the motion model trained on the folds not in ``excluded`` (the geometry model
+    on their training copies too)."""
     keep = [e for e in data.examples if e.fold not in excluded]
     x = np.concatenate([data.x[id(e)] for e in keep])
     y = np.concatenate([data.y[id(e)] for e in keep])
-    return fit(x[:, :N_GEOMETRY], y, GEOMETRY, hyper), fit(x, y, MOTION, hyper)
+    gx = np.concatenate([x[:, :N_GEOMETRY], *(data.copy_x[id(e)] for e in keep)])
+    gy = np.concatenate([y, *(data.copy_y[id(e)] for e in keep)])
+    geo, mot = candidates(jump_cap, len(keep[0].copies) if keep else 0)
+    return fit(gx, gy, geo, hyper), fit(x, y, mot, hyper)
 
 
 Pred = tuple[Example, FloatArray, FloatArray, np.ndarray]  # example, geometry and motion probabilities, known
 
 
-def _predict(data: Data, models: tuple[Any, Any], fold: int) -> list[Pred]:
+def _predict(data: Data, models: tuple[Any, Any], fold: int, jump_cap: float | None) -> list[Pred]:
+    geo, mot = candidates(jump_cap)
     out: list[Pred] = []
     for e in (e for e in data.examples if e.fold == fold):
         f = data.features[id(e)]
         if f.shape[0] == 0:
             out.append((e, np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)))
             continue
-        pg = np.asarray(models[0].predict_proba(f[:, :N_GEOMETRY])[:, 1])
-        pm = np.asarray(models[1].predict_proba(f)[:, 1])
+        pg = np.asarray(models[0].predict_proba(_masked(f[:, :N_GEOMETRY], geo))[:, 1])
+        pm = np.asarray(models[1].predict_proba(_masked(f, mot))[:, 1])
         out.append((e, pg, pm, (f[:, N_GEOMETRY:] != UNKNOWN).all(axis=1)))
     return out
 
@@ -283,14 +303,26 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     if not shifts or any(not v >= 0.0 for v in shifts):
         raise SystemExit(f"--shifts must be >= 0 (inf: the motion model alone), got {args.shifts}")
     grid = [st for st in COMBINED if st.shift in shifts]
+    cap = None if args.jump_cap in (None, "none") else float(args.jump_cap)
+    if args.augment < 0:
+        raise SystemExit(f"--augment must be >= 0, got {args.augment}")
+    geo, mot = candidates(cap, args.augment)  # checks the cap
     t0 = time.perf_counter()
-    examples = read_examples(args.pos, args.neg, args.label_topic, 0, args.seed)
+    examples = read_examples(args.pos, args.neg, args.label_topic, args.augment, args.seed)
     data = prepare(examples, cfg, args.match)
     print(f"read and segmented {len(examples)} scans in {time.perf_counter() - t0:.0f} s", flush=True)
     folds = sorted({e.fold for e in examples})
     outer: dict[int, list[Pred]] = {}
     inner: dict[int, dict[int, list[Pred]]] = {}
     cache = None if args.cache is None or not args.cache.exists() else dict(np.load(args.cache))
+    if cache is not None:
+        stored = float(cache.pop("jump_cap_m", np.nan))
+        copies = int(cache.pop("augment", 0))
+        if (None if math.isnan(stored) else stored) != cap or copies != args.augment:
+            raise SystemExit(
+                f"{args.cache}: predictions of models with the jumps capped at {stored:g} m and {copies} "
+                f"training copies, not {cap} and {args.augment}"
+            )
     index = {id(e): i for i, e in enumerate(examples)}
     saved: dict[str, np.ndarray] = {}
 
@@ -303,7 +335,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
                 known = (f[:, N_GEOMETRY:] != UNKNOWN).all(axis=1)
                 out.append((e, cache[f"{key}_g_{i}"], cache[f"{key}_m_{i}"], known))
             return out
-        preds = _predict(data, _fit_pair(data, excluded, hyper), fold)
+        preds = _predict(data, _fit_pair(data, excluded, hyper, cap), fold, cap)
         for e, pg, pm, _ in preds:
             saved[f"{key}_g_{index[id(e)]}"], saved[f"{key}_m_{index[id(e)]}"] = pg, pm
         return preds
@@ -314,6 +346,8 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         print(f"fold {k}: models trained ({time.perf_counter() - t0:.0f} s)", flush=True)
     if cache is None and args.cache is not None:
         args.cache.parent.mkdir(parents=True, exist_ok=True)
+        saved["jump_cap_m"] = np.array(np.nan if cap is None else cap)
+        saved["augment"] = np.array(args.augment)
         np.savez_compressed(args.cache, **saved)  # type: ignore[arg-type]  # numpy's stubs
     report: dict[str, Any] = {
         "command": "train_combined cv",
@@ -322,7 +356,9 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
         "match_m": args.match,
         "max_false_people": args.max_false_people,
         "motion": asdict(cfg.motion),
-        "models": {"geometry": GEOMETRY.label, "motion": MOTION.label},
+        "models": {"geometry": geo.label, "motion": mot.label},
+        "jump_cap_m": cap,
+        "augment": args.augment,
         "settings": [asdict(s) for s in grid],
         "nested": {},
     }
@@ -377,35 +413,40 @@ def tab_mean(tab: Any, i: int, objective: str) -> float:
     return float(np.mean([getattr(tab.bags[b][i], objective) for b in tab.bags]))
 
 
-def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig]:
+def _shipped(cv: dict[str, Any]) -> tuple[Setting, dict[str, float], LegDetectorConfig, float | None, int]:
     shipped, motion = cv["shipped"], cv["motion"]
+    cap = cv.get("jump_cap_m")
     return (
         Setting(**shipped["setting"]),
         {k: float(v) for k, v in shipped["thresholds"].items()},
         LegDetectorConfig(motion=MotionConfig(**{**motion, "lags": tuple(motion["lags"])})),
+        None if cap is None else float(cap),
+        int(cv.get("augment", 0)),
     )
 
 
 def run_fit(args: argparse.Namespace) -> CombinedClassifier:
-    cv, (st, thresholds, cfg) = read_cv(args, "train_combined cv report", _shipped)
+    cv, (st, thresholds, cfg, cap, augment) = read_cv(args, "train_combined cv report", _shipped)
     sources = bag_sources(args)
     if st.rule not in RULES or math.isinf(st.shift):
         raise SystemExit(f"{args.from_cv}: the chosen setting {st.label} is not a combination")
     hyper = Hyper(seed=args.seed)
-    data = prepare(read_examples(args.pos, args.neg, args.label_topic, 0, args.seed), cfg, args.match)
-    geo, mot = _fit_pair(data, set(), hyper)
+    data = prepare(read_examples(args.pos, args.neg, args.label_topic, augment, args.seed), cfg, args.match)
+    geo, mot = _fit_pair(data, set(), hyper, cap)
+    gc, mc = candidates(cap, augment)
     common = {
         "segmentation": MOTION.segmentation,
         "resample_deg": None,
         "hyper": asdict(hyper),
         "match_m": args.match,
         "sources": sources,
+        "jump_cap_m": cap,
     }
     lags = list(cfg.motion.lags)
-    gm = export(geo, {**common, "candidate": asdict(GEOMETRY), "motion_lags": None}, FEATURE_NAMES)
+    gm = export(geo, {**common, "candidate": asdict(gc), "motion_lags": None}, FEATURE_NAMES)
     mm = export(
         mot,
-        {**common, "candidate": asdict(MOTION), "motion_lags": lags},
+        {**common, "candidate": asdict(mc), "motion_lags": lags},
         FEATURE_NAMES + motion_feature_names(cfg.motion.lags),
     )
     nested_report = cv["nested"]
@@ -431,8 +472,8 @@ def run_fit(args: argparse.Namespace) -> CombinedClassifier:
     model = CombinedClassifier(gm, mm, st.shift, st.rule == "known", meta)
     x = np.concatenate([data.features[id(e)] for e in data.examples])
     ref = combine_probabilities(
-        geo.predict_proba(x[:, :N_GEOMETRY])[:, 1],
-        mot.predict_proba(x)[:, 1],
+        geo.predict_proba(_masked(x[:, :N_GEOMETRY], gc))[:, 1],
+        mot.predict_proba(_masked(x, mc))[:, 1],
         st.shift,
         (x[:, N_GEOMETRY:] != UNKNOWN).all(axis=1) if st.rule == "known" else None,
     )
@@ -455,6 +496,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     q.add_argument("--singles", action=argparse.BooleanOptionalAction, default=True, help="score the single models too")
     q.add_argument("--cache", type=Path, default=None, help="held-out predictions: read if there, else written")
+    q.add_argument("--jump-cap", default="none", help="cap (m) of the jumps to the neighbouring clusters, or none")
+    q.add_argument(
+        "--augment", type=int, default=0, help="training copies of each scan for the geometry model (train_legs)"
+    )
     q = sub.add_parser("fit", parents=[common], help="train both models on every bag")
     q.add_argument("--from-cv", type=Path, default=None, help="the cv report")
     q.add_argument("--out", type=Path, default=default_model_path("legs_model_combined.npz"))
