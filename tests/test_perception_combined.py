@@ -112,10 +112,11 @@ def test_the_shipped_combined_model() -> None:
     from wheelchair_assist.perception import LegDetector, combined_classifier, motion_classifier
 
     c = combined_classifier()
-    assert isinstance(c, CombinedClassifier) and isinstance(LegDetector().classifier, TreeEnsemble)  # an option
+    assert isinstance(c, CombinedClassifier) and isinstance(LegDetector().classifier, CombinedClassifier)  # the default
     meta = c.metadata
-    assert c.shift == 0.5 and c.known_only and c.segmentation == "euclidean" and c.motion_lags == LAGS
-    assert (c.leg_threshold, c.person_threshold, c.single_leg_threshold) == (0.2, 0.7, 0.99)
+    assert c.shift == 0.5 and not c.known_only and c.segmentation == "euclidean" and c.motion_lags == LAGS
+    assert (c.leg_threshold, c.person_threshold, c.single_leg_threshold) == (0.2, 0.8, 0.99)
+    assert c.geometry.metadata["candidate"]["augment"] == 2  # its geometry part learnt from walled copies too
     cv = meta["cross_validated"]["combined"]  # nested leave-one-bag-out (README)
     assert len(cv["bags"]) == 6 and cv["nested_mean_leg_f1"] >= 0.85 and cv["false_people_per_scan"] <= 0.2
     assert {s["role"] for s in meta["sources"]} == {"pos", "neg"} and len(meta["sources"]) == 7

@@ -72,7 +72,9 @@ def test_eval_scanmatch_recasts_a_log_without_true_poses(shared_data: Path, tmp_
 
 def test_eval_velocity_on_simulated_walkers(tmp_path: Path) -> None:
     args = ["eval", "velocity", "--seconds", "12", "--walkers", "2", "--standing", "1"]
-    r = _run(args, tmp_path / "v.json")
+    # the tracker's velocities and headings, on the geometry-only model's legs (it pairs a standing
+    # person's legs from the first scans; the default's are below)
+    r = _run([*args, "--classifier", "model"], tmp_path / "v.json")
     assert r["found"] > 0.6 and r["matched"] > 100 and r["found_standing"] > 0.4
     assert r["velocity_error_median_mps"] < 0.25 and r["velocity_error_p90_mps"] < 0.8
     assert r["heading_error_walking_median_deg"] < 20.0
@@ -81,9 +83,11 @@ def test_eval_velocity_on_simulated_walkers(tmp_path: Path) -> None:
     moving = _run([*args, "--classifier", "motion"], tmp_path / "m.json")
     assert moving["found_walking"] > 0.75 and moving["found_standing"] < 0.2
     assert moving["velocity_error_median_mps"] < 0.25
-    # the combined option sees the standing person the motion model misses
-    both = _run([*args, "--classifier", "combined"], tmp_path / "c.json")
+    # the default (combined) sees the standing person the motion model misses
+    both = _run(args, tmp_path / "c.json")
+    assert both["classifier"] == "combined"
     assert both["found_standing"] > moving["found_standing"] + 0.3 and both["found_walking"] > 0.75
+    assert both["velocity_error_median_mps"] < 0.25 and both["heading_error_walking_median_deg"] < 20.0
 
 
 def test_eval_walls_puts_a_standing_person_in_front_of_walls(tmp_path: Path) -> None:
@@ -111,13 +115,14 @@ def test_eval_tracking_with_odometry_on_a_synthetic_bag(tmp_path: Path) -> None:
 
 def test_eval_tracking_on_the_outdoor_bag_start(shared_data: Path, tmp_path: Path) -> None:
     bag = shared_data / "legs" / "leg_tracker_benchmarks_person_following_outdoor_1.bag.zip"
-    r = _run(["eval", "tracking", str(bag), "--max-seconds", "25"], tmp_path / "o.json")  # the default detector
-    assert r["ground_truth_positions"] > 150 and r["classifier"] == "model"
-    assert r["recall"] > 0.9 and r["id_switches"] <= 1
+    # the default detector confirms the person later than the geometry-only model: 72.7% of the first
+    # 25 s, 87.7% of the first 60 s (the whole bag: 98.5%, README)
+    r = _run(["eval", "tracking", str(bag), "--max-seconds", "60"], tmp_path / "o.json")
+    assert r["ground_truth_positions"] > 400 and r["classifier"] == "combined"
+    assert r["recall"] > 0.85 and r["id_switches"] <= 1
     assert r["realtime_factor"] > 10
-    # the combined option on the first 25 s: 85.5% (the whole bag: 98.4%, README)
-    both = _run(["eval", "tracking", str(bag), "--classifier", "combined", "--max-seconds", "25"], tmp_path / "c.json")
-    assert both["recall"] > 0.8 and both["id_switches"] <= 1 and both["realtime_factor"] > 10
+    shape = _run(["eval", "tracking", str(bag), "--classifier", "model", "--max-seconds", "25"], tmp_path / "m.json")
+    assert shape["recall"] > 0.9 and shape["id_switches"] <= 1 and shape["realtime_factor"] > 10
     rule = _run(["eval", "tracking", str(bag), "--classifier", "rule", "--max-seconds", "25"], tmp_path / "p.json")
     assert rule["recall"] > 0.9
 

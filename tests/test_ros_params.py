@@ -42,7 +42,7 @@ from wheelchair_assist.sim import load_scenario
 def test_defaults_are_the_cores_with_the_nodes_rates() -> None:
     p = load_params(None)
     assert p.assistant.control_rate_hz == 50.0 and p.assistant.planner_rate_hz == 10.0
-    assert p.assistant.sharing.policy == "proposed" and p.node.planner == "riskrrt" and p.node.classifier == "model"
+    assert p.assistant.sharing.policy == "proposed" and p.node.planner == "riskrrt" and p.node.classifier == "combined"
     assert p.node.localization == "odom" and p.node.map == ""
     assert p == NodeParams()
 

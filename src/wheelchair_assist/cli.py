@@ -200,7 +200,7 @@ def _add_eval_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     common.add_argument("--config", type=Path, default=None, metavar="YAML", help="perception parameters")
     classifier = argparse.ArgumentParser(add_help=False)
     classifier.add_argument(
-        "--classifier", default="model", metavar="model|combined|motion|rule|NPZ", help="leg classifier"
+        "--classifier", default="combined", metavar="combined|model|motion|rule|NPZ", help="leg classifier"
     )
 
     q = what.add_parser("legs", parents=[common, classifier], help="leg detection on labelled and people-free bags")

@@ -101,7 +101,7 @@ def write_json(report: Report, path: str | Path | None) -> None:
 
 
 def load_classifier(spec: str) -> tuple[LegClassifier, str]:
-    """``"model"`` (the default: the shipped geometry-only model), ``"combined"`` (the shipped combined
+    """``"combined"`` (the default: the shipped combined model), ``"model"`` (the shipped geometry-only
     one), ``"motion"`` (the shipped one with displacement features), ``"rule"`` (the hand-tuned rule)
     or a model file path."""
     if spec == "model":
@@ -137,7 +137,7 @@ def _sha256(path: Path) -> str:
 def eval_legs(
     bags: Sequence[str | Path],
     *,
-    classifier: str = "model",
+    classifier: str = "combined",
     label_topic: str = "/leg_cluster_positions",
     scan_topics: Sequence[str] | None = None,
     radius: float = 0.15,
@@ -218,7 +218,7 @@ def eval_tracking(
     gt_frame: str = "sensor",
     sensor_pose: Sequence[float] = (0.0, 0.0, 0.0),
     radius: float = 0.35,
-    classifier: str = "model",
+    classifier: str = "combined",
     max_seconds: float | None = None,
     detector_cfg: LegDetectorConfig | None = None,
     tracker_cfg: TrackerConfig | None = None,
@@ -574,7 +574,7 @@ def eval_velocity(
     walkers: int = 4,
     standing: int = 2,
     seed: int = 0,
-    classifier: str = "model",
+    classifier: str = "combined",
     cfg: PerceptionConfig | None = None,
     radius: float = 0.5,
 ) -> Report:
@@ -683,7 +683,7 @@ def eval_walls(
     gaps: Sequence[float] = WALL_GAPS,
     scans: int = 60,
     seed: int = 0,
-    classifier: str = "model",
+    classifier: str = "combined",
     cfg: PerceptionConfig | None = None,
 ) -> Report:
     """People in front of walls: a person standing ``distance`` m in front of a still laser (the

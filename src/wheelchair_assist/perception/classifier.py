@@ -255,9 +255,9 @@ def default_model_path(name: str = GEOMETRY_MODEL) -> Path:
     return Path(str(resources.files("wheelchair_assist.perception") / "data" / name))
 
 
-def default_classifier() -> TreeEnsemble:
-    """The default detector's classifier: the shipped geometry-only model (:func:`geometry_classifier`)."""
-    return geometry_classifier()
+def default_classifier() -> CombinedClassifier:
+    """The default detector's classifier: the shipped combined model (:func:`combined_classifier`)."""
+    return combined_classifier()
 
 
 def geometry_classifier() -> TreeEnsemble:

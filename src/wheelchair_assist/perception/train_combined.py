@@ -30,17 +30,20 @@ often as the geometry-only model (README, "Perception on real data").
 
 **The model (``fit``).** Both models trained on every scan, written as one ``.npz`` with the
 chosen rule, shift and thresholds (:meth:`~.classifier.CombinedClassifier.save`); ``fit`` prints no
-score. The shipped ``legs_model_combined.npz`` was made with (``D=../shared/data/legs``, ``P`` the six
-``--pos`` bags, as in :mod:`~.train_legs`; 72 fits, about 17 min on one core, then the scoring: 7
-min here, 26 min for the full grid with the single models; ``--cache`` keeps the held-out
-predictions, so a second run only scores)::
+score. With ``--augment K`` the geometry model also learns from K copies of each scan as another
+laser would see it, one of two in a smaller room (:func:`~.dataset.random_profile`: a wall behind the
+people, who in the bags walk in open space). The shipped ``legs_model_combined.npz``, the default
+detector, was made with (``D=../shared/data/legs``, ``P`` the six ``--pos`` bags, as in
+:mod:`~.train_legs`; 72 fits, about 42 min on one core with the copies, then 8 min of scoring with
+the single models; ``--cache`` keeps the held-out predictions, so a second run only scores)::
 
     python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \\
-        --cache results/legs_combined_preds.npz --json results/legs_combined_cv_full.json
-    python -m wheelchair_assist.perception.train_combined cv $P --neg $D/leg_tracker_negative_2.bag \\
-        --shifts 0 0.5 --no-singles --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
+        --shifts 0 0.5 --augment 2 --cache results/legs_combined_preds.npz --json results/legs_combined_cv.json
     python -m wheelchair_assist.perception.train_combined fit $P --neg $D/leg_tracker_negative_2.bag \\
         --from-cv results/legs_combined_cv.json --out src/wheelchair_assist/perception/data/legs_model_combined.npz
+
+The shift's bound came from the full grid without copies (the same ``cv`` without ``--shifts`` and
+``--augment``, ``--json results/legs_combined_cv_full.json``; 26 min of scoring).
 """
 
 from __future__ import annotations

@@ -178,7 +178,7 @@ class NodeConfig:
     people_source: PeopleSource = "perception"
     people_type: PeopleType = "pose_array"
     people_timeout: float = 1.0
-    classifier: str = "model"
+    classifier: str = "combined"
     planner: str = "riskrrt"
     seed: int = 0
     control_on_joy: bool = True
