@@ -337,6 +337,6 @@ def test_the_combined_models_geometry_part_also_learns_from_copies_in_smaller_ro
     data = prepare(examples, LegDetectorConfig(), 0.1)
     for e in examples:
         assert data.copy_x[id(e)].shape[1] == N_GEOMETRY and data.copy_y[id(e)].sum() >= 2  # legs in the copies
-    geo, mot = _fit_pair(data, {0}, Hyper(gb_trees=5, gb_depth=2), None)
+    geo, mot = _fit_pair(data, {0}, Hyper(gb_trees=5, gb_depth=2), candidates(None, 2))
     assert geo.n_features_in_ == N_GEOMETRY and mot.n_features_in_ > N_GEOMETRY
     assert candidates(None, 2)[0].augment == 2 and candidates(None, 2)[1].augment == 0

@@ -716,7 +716,7 @@ def eval_walls(
             det = detector.detect(scan)
             near = np.hypot(*(det.clusters.centroids - truth[0]).T) < 0.25
             probs.extend(det.probability[near].tolist())
-            found += int(det.n_people > 0 and bool((np.hypot(*(det.people_xy - truth[0]).T) < 0.3).any()))
+            found += int((np.hypot(*(det.people_xy - truth[0]).T) < 0.3).any())
         rows.append(
             {
                 "gap_m": gap if math.isfinite(gap) else None,

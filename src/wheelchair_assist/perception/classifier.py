@@ -37,7 +37,7 @@ import numpy as np
 
 from ..geometry import FloatArray, IntArray
 from ..io.trajectories import DataFormatError
-from .features import FEATURE_NAMES
+from .features import FEATURE_NAMES, JUMP_COLUMNS
 from .motion import UNKNOWN, motion_feature_names
 
 #: The geometry-only model (each scan's geometry): ``classifier: model``.
@@ -145,9 +145,8 @@ class TreeEnsemble(_StoredThresholds):
         if x.ndim != 2 or x.shape[1] != len(self.feature_names):
             raise ValueError(f"features must have shape (C, {len(self.feature_names)}), got {x.shape}")
         cap = self.jump_cap
-        if cap is not None:
-            cols = [self.feature_names.index(n) for n in ("jump_left", "jump_right") if n in self.feature_names]
-            x[:, cols] = np.minimum(x[:, cols], cap)
+        if cap is not None:  # a model trained with the jumps capped: its features start as FEATURE_NAMES
+            x[:, JUMP_COLUMNS] = np.minimum(x[:, JUMP_COLUMNS], cap)
         c, t = x.shape[0], self.n_trees
         node = np.zeros((c, t), dtype=np.int64)
         trees = np.broadcast_to(np.arange(t), (c, t))

@@ -157,31 +157,31 @@ def candidates(jump_cap: float | None, augment: int = 0) -> tuple[Candidate, Can
     return replace(GEOMETRY, jump_cap=jump_cap, augment=augment), replace(MOTION, jump_cap=jump_cap)
 
 
-def _fit_pair(data: Data, excluded: set[int], hyper: Hyper, jump_cap: float | None) -> tuple[Any, Any]:
-    """The geometry and the motion model trained on the folds not in ``excluded`` (the geometry model
-    on their training copies too)."""
+def _fit_pair(data: Data, excluded: set[int], hyper: Hyper, models: tuple[Candidate, Candidate]) -> tuple[Any, Any]:
+    """The geometry and the motion model (``models``' candidates) trained on the folds not in
+    ``excluded`` (the geometry model on their training copies too)."""
     keep = [e for e in data.examples if e.fold not in excluded]
     x = np.concatenate([data.x[id(e)] for e in keep])
     y = np.concatenate([data.y[id(e)] for e in keep])
     gx = np.concatenate([x[:, :N_GEOMETRY], *(data.copy_x[id(e)] for e in keep)])
     gy = np.concatenate([y, *(data.copy_y[id(e)] for e in keep)])
-    geo, mot = candidates(jump_cap, len(keep[0].copies) if keep else 0)
+    geo, mot = models
     return fit(gx, gy, geo, hyper), fit(x, y, mot, hyper)
 
 
 Pred = tuple[Example, FloatArray, FloatArray, np.ndarray]  # example, geometry and motion probabilities, known
 
 
-def _predict(data: Data, models: tuple[Any, Any], fold: int, jump_cap: float | None) -> list[Pred]:
-    geo, mot = candidates(jump_cap)
+def _predict(data: Data, fitted: tuple[Any, Any], fold: int, models: tuple[Candidate, Candidate]) -> list[Pred]:
+    geo, mot = models
     out: list[Pred] = []
     for e in (e for e in data.examples if e.fold == fold):
         f = data.features[id(e)]
         if f.shape[0] == 0:
             out.append((e, np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)))
             continue
-        pg = np.asarray(models[0].predict_proba(_masked(f[:, :N_GEOMETRY], geo))[:, 1])
-        pm = np.asarray(models[1].predict_proba(_masked(f, mot))[:, 1])
+        pg = np.asarray(fitted[0].predict_proba(_masked(f[:, :N_GEOMETRY], geo))[:, 1])
+        pm = np.asarray(fitted[1].predict_proba(_masked(f, mot))[:, 1])
         out.append((e, pg, pm, (f[:, N_GEOMETRY:] != UNKNOWN).all(axis=1)))
     return out
 
@@ -309,7 +309,8 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
     cap = None if args.jump_cap in (None, "none") else float(args.jump_cap)
     if args.augment < 0:
         raise SystemExit(f"--augment must be >= 0, got {args.augment}")
-    geo, mot = candidates(cap, args.augment)  # checks the cap
+    models = candidates(cap, args.augment)  # checks the cap
+    geo, mot = models
     t0 = time.perf_counter()
     examples = read_examples(args.pos, args.neg, args.label_topic, args.augment, args.seed)
     data = prepare(examples, cfg, args.match)
@@ -338,7 +339,7 @@ def run_cv(args: argparse.Namespace) -> dict[str, Any]:
                 known = (f[:, N_GEOMETRY:] != UNKNOWN).all(axis=1)
                 out.append((e, cache[f"{key}_g_{i}"], cache[f"{key}_m_{i}"], known))
             return out
-        preds = _predict(data, _fit_pair(data, excluded, hyper, cap), fold, cap)
+        preds = _predict(data, _fit_pair(data, excluded, hyper, models), fold, models)
         for e, pg, pm, _ in preds:
             saved[f"{key}_g_{index[id(e)]}"], saved[f"{key}_m_{index[id(e)]}"] = pg, pm
         return preds
@@ -435,8 +436,8 @@ def run_fit(args: argparse.Namespace) -> CombinedClassifier:
         raise SystemExit(f"{args.from_cv}: the chosen setting {st.label} is not a combination")
     hyper = Hyper(seed=args.seed)
     data = prepare(read_examples(args.pos, args.neg, args.label_topic, augment, args.seed), cfg, args.match)
-    geo, mot = _fit_pair(data, set(), hyper, cap)
-    gc, mc = candidates(cap, augment)
+    gc, mc = models = candidates(cap, augment)
+    geo, mot = _fit_pair(data, set(), hyper, models)
     common = {
         "segmentation": MOTION.segmentation,
         "resample_deg": None,
