@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from wheelchair_assist.config import DangerConfig, SocialConfig
 from wheelchair_assist.danger import (
@@ -16,6 +18,7 @@ from wheelchair_assist.danger import (
     first_blocked,
     held_arc,
     predicted_danger_distance,
+    stop_speed,
 )
 from wheelchair_assist.geometry import Footprint
 from wheelchair_assist.sharing import alpha_omega
@@ -159,3 +162,37 @@ def test_first_blocked_is_the_first_of_blocked_poses(escape: bool, disc: bool) -
         assert first == expected
         found += expected is not None and expected >= 12
     assert found > 5  # the second stretch was exercised
+
+
+def test_stop_speed_without_closing_is_the_guards_braking_rule() -> None:
+    # One control period driven, then braking at a_brake: v dt + v^2 / (2 a) = room (golden: 0.8 m at
+    # 1.5 m/s^2 and 20 Hz gives 1.4760 m/s).
+    a, rate = 1.5, 20.0
+    assert stop_speed(0.8, a, rate) == math.sqrt((a / rate) ** 2 + 2.0 * a * 0.8) - a / rate
+    assert stop_speed(0.8, a, rate) == pytest.approx(1.476008, abs=1e-6)
+    assert stop_speed(0.0, a, rate) == 0.0 and stop_speed(-0.2, a, rate) == 0.0
+    with pytest.raises(ValueError, match="closing"):
+        stop_speed(0.5, a, rate, -0.1)
+
+
+@given(
+    room=st.floats(0.0, 3.0),
+    closing=st.floats(0.0, 2.0),
+    more=st.floats(0.01, 1.0),
+    a=st.floats(0.5, 3.0),
+)
+def test_stop_speed_uses_the_room_with_what_comes_toward_the_chair(
+    room: float, closing: float, more: float, a: float
+) -> None:
+    # From the speed returned, the chair's stop and the obstacle's approach over the same time fill the
+    # room exactly; an obstacle coming faster leaves a lower speed.
+    rate = 20.0
+    v = stop_speed(room, a, rate, closing)
+    assert v >= 0.0
+    stopping_time = 1.0 / rate + v / a
+    used = v / rate + v * v / (2.0 * a) + closing * stopping_time
+    if v > 0.0:
+        assert used == pytest.approx(room, abs=1e-9)
+    else:
+        assert closing / rate >= room - 1e-12
+    assert stop_speed(room, a, rate, closing + more) <= v

@@ -212,10 +212,41 @@ def test_the_guard_lets_the_chair_out_of_a_walkers_sweep_but_not_toward_the_walk
     guarded = a._guarded_people(scene)
     assert guarded.capsules.shape[0] == 2  # the sweep and the body now
     assert a._guarded_share(pose, 0.5, 0.0, scene, guarded)[1] < 0.05
-    sweep_only = guarded._replace(capsules=guarded.capsules[:1])
+    sweep_only = guarded._replace(capsules=guarded.capsules[:1], walkers=np.zeros((0, 5)))
     assert a._guarded_share(pose, 0.5, 0.0, scene, sweep_only)[1] > 0.25  # the escape alone let it go
     away = np.array([0.0, 0.0, math.atan2(0.56, 0.45)])
     assert a._guarded_share(away, 0.5, 0.0, scene, guarded)[1] > 0.25  # leaving the walker is free
+
+
+def test_a_walker_coming_toward_the_chair_finds_it_stopped() -> None:
+    # crowd-s1-019: a walker at 1.5 m/s, nearly head-on, to pass 0.7 m from the chair's centre; the
+    # user pushes on, turning toward the walker's side. The chair stood in the walker's sweep and the
+    # guard's escape let it out forward; the walker's body ahead was judged where it stood, 0.3-0.6 m
+    # of free arc, and the chair sped up from 0.2 to 0.46 m/s into them (a caused contact). Judged
+    # against where the walker will be while the chair stops, it is stopped when they meet.
+    def first_contact(walkers_judged: bool) -> tuple[float, float]:
+        a = Assistant(CFG, _NoPlan(), rng=0)  # type: ignore[arg-type]
+        if not walkers_judged:
+            plain = a._guarded_people
+            a._guarded_people = lambda scene: plain(scene)._replace(walkers=np.zeros((0, 5)))  # type: ignore[method-assign]
+        pose, start, u = np.array([0.0, 0.0, 0.34]), np.array([1.32, -0.26]), np.array([-1.43, -0.46])
+        a._fast.last_command = (0.27, 0.70)  # the chair was braking, turning left
+        for k in range(40):
+            t = k * DT
+            w = start + u * t
+            walker = Person(w[0], w[1], math.atan2(u[1], u[0]), u[0], u[1], id=1)
+            out = a.step(Observation(t, pose.copy(), (0.47, 0.72), people=[walker]))
+            pose = integrate_arc(pose, out.v, out.omega, DT)
+            d = start + u * (t + DT) - pose[:2]
+            if float(np.hypot(*d)) <= CFG.chair.footprint.radius + BODY:
+                toward = out.v * (math.cos(pose[2]) * d[0] + math.sin(pose[2]) * d[1]) / float(np.hypot(*d))
+                return out.v, toward
+        raise AssertionError("the walker passed without touching the chair")
+
+    v, toward = first_contact(walkers_judged=True)
+    assert v < 0.01 and toward < 0.01  # stopped: the walker walked into it (suffered, DESIGN 12)
+    v_before, _ = first_contact(walkers_judged=False)
+    assert v_before > 0.2  # the walker's body judged where it stood: the chair drove on into them
 
 
 class _KeptPath:

@@ -40,7 +40,15 @@ import numpy as np
 
 from .config import AssistantConfig, ConfigError
 from .control import KanayamaTracker, axes_to_command, joystick_direction
-from .danger import Discs, blocked_poses, free_goals, free_headings, guard_distance, predicted_danger_distance
+from .danger import (
+    Discs,
+    blocked_poses,
+    free_goals,
+    free_headings,
+    guard_distance,
+    predicted_danger_distance,
+    stop_speed,
+)
 from .geometry import BoolArray, FloatArray, TimedPath, point_point_distances, wrap_angle
 from .intention import GoalModel, IntentionEstimate, IntentionEstimator
 from .monitors import AligningManoeuvre, BlindLaserMonitor, PoseJumpMonitor, ReferenceSmoother
@@ -117,15 +125,19 @@ class PlanState:
 
 class _Guarded(NamedTuple):
     """What of the people the guards keep the chair off this step: swept spaces (with their bounding
-    discs) or swept bodies (capsules ``(P, 5)``)."""
+    discs) or swept bodies (capsules ``(P, 5)``); and the walkers among them, ``(W, 5)`` rows ``(x, y,
+    vx, vy, radius)`` (m, m/s) of their bodies now, whose approach the guard's stop takes in."""
 
     contours: FloatArray
     discs: Discs | None
     capsules: FloatArray
+    walkers: FloatArray = np.zeros((0, 5))
 
 
 _NO_CONTOURS = np.zeros((0, 0, 2))
 _NO_CAPSULES = np.zeros((0, 5))
+_NO_POINTS = np.zeros((0, 2))
+_NO_SEGMENTS = np.zeros((0, 4))
 
 #: Below this speed (m/s) the guard holds the chair (the aligning manoeuvre's trigger).
 HELD_SPEED = 0.05
@@ -635,9 +647,11 @@ class Assistant:
         bodies = scene.social.predicted_bodies(self._config.planner.person_radius, self.prediction_horizon)
         # A walker's body where it is now is kept apart too: the chair inside the swept body may leave it
         # (the guard's escape), but not toward the walker (sideways out of the sweep, into the body).
-        now = bodies[(scene.social.velocities != 0.0).any(axis=1)]
+        moving = (scene.social.velocities != 0.0).any(axis=1)
+        now = bodies[moving]
         now[:, 2:4] = now[:, 0:2]
-        return _Guarded(_NO_CONTOURS, None, np.concatenate([bodies, now]))
+        walkers = np.column_stack([now[:, :2], scene.social.velocities[moving], now[:, 4]])
+        return _Guarded(_NO_CONTOURS, None, np.concatenate([bodies, now]), walkers)
 
     @property
     def stop_length(self) -> float:
@@ -685,9 +699,23 @@ class Assistant:
         )
         # Room to stop in: the free arc less the margin and the search's resolution; one control period
         # is driven before the next command (v dt + v^2 / (2 a_brake) <= room).
-        room = max(0.0, free - safety.stop_margin - self._config.danger.user_path_step)
-        a_dt = chair.a_brake / self._config.control_rate_hz
-        v_safe = math.sqrt(a_dt * a_dt + 2.0 * chair.a_brake * room) - a_dt
+        step, rate = self._config.danger.user_path_step, self._config.control_rate_hz
+        v_safe = stop_speed(free - safety.stop_margin - step, chair.a_brake, rate)
+        # A walker coming toward the chair closes the room to their body while the chair stops: the stop
+        # is judged against where they will be (time to collision), not where they are (crowd-s1-019).
+        for x, y, vx, vy, radius in guarded.walkers:
+            gap = math.hypot(pose[0] - x, pose[1] - y)
+            closing = (vx * (pose[0] - x) + vy * (pose[1] - y)) / max(gap, 1e-9)
+            if closing <= 0.0 or gap - radius - chair.footprint.bounding_radius > horizon + safety.clearance:
+                continue
+            body = np.array([[x, y, x, y, radius]])
+            free_j = guard_distance(
+                pose, chair.footprint, points=_NO_POINTS, segments=_NO_SEGMENTS, contours=_NO_CONTOURS,
+                discs=None, capsules=body, margin=safety.clearance, command=(v_op, omega_op), horizon=horizon,
+                step=step,
+            )  # fmt: skip
+            if free_j < horizon:
+                v_safe = min(v_safe, stop_speed(free_j - safety.stop_margin - step, chair.a_brake, rate, closing))
         return (0.0 if abs(v_op) <= v_safe else 1.0 - v_safe / abs(v_op)), v_safe
 
     def _align(

@@ -13,6 +13,7 @@ segments) or social contour (``f >= tau_s``); 0 when touching or inside. Three r
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -376,6 +377,20 @@ def guard_distance(
         capsules=capsules,
         margin=margin,
     )
+
+
+def stop_speed(room: float, a_brake: float, rate_hz: float, closing: float = 0.0) -> float:
+    """The highest speed (m/s) from which the chair, driving one control period (``1 / rate_hz`` s) and then
+    braking at ``a_brake`` (m/s^2), stops within ``room`` (m) while the obstacle comes toward it at
+    ``closing`` (m/s) all the while: the root of ``v dt + v^2 / (2 a_brake) + closing (dt + v / a_brake) =
+    room``; 0 when even a chair at rest has no room (``room <= closing dt``)."""
+    if closing < 0.0:
+        raise ValueError(f"closing is a speed toward the chair (m/s >= 0), got {closing}")
+    room -= closing / rate_hz
+    if room <= 0.0:
+        return 0.0
+    b = a_brake / rate_hz + closing
+    return math.sqrt(b * b + 2.0 * a_brake * room) - b
 
 
 def predicted_danger_distance(
