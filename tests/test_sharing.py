@@ -18,6 +18,7 @@ from wheelchair_assist.sharing import (
     blend,
     clip_command,
     rate_limit,
+    yielded_alpha,
 )
 
 CHAIR = ChairConfig()
@@ -134,7 +135,8 @@ def test_the_policy_registry_matches_the_configuration_and_the_protocol() -> Non
         assert policy.name == name and policy.plans == (name in planners)
         assert 0.0 <= policy.kept_speed(0.8) <= 0.8
     for name in PAPER_POLICIES:
-        policy = make_policy(SharingConfig(policy=name, d_Amin=0.4, d_Amax=2.0))  # type: ignore[arg-type]
+        # The user turns against the plan here: without the yield the shares are the gains of d_A and P_g.
+        policy = make_policy(SharingConfig(policy=name, d_Amin=0.4, d_Amax=2.0, yield_turn=0.0))  # type: ignore[arg-type]
         for d in (0.1, 1.2, 2.5):
             a_v, a_w = assistance_gains(name, d, 0.4, 2.0, 0.7)
             ctx = SharingContext(
@@ -146,3 +148,53 @@ def test_the_policy_registry_matches_the_configuration_and_the_protocol() -> Non
         assistance_gains("shared-dwa", 1.0, 0.5, 3.0)
     assert make_policy(SharingConfig(policy="uniform")).kept_speed(0.8) == 0.0
     assert make_policy(SharingConfig(policy="proposed")).kept_speed(0.8) == pytest.approx((1 - ALPHA_V_MAX) * 0.8)
+
+
+def test_yielded_alpha_golden() -> None:
+    # Halfway out of danger (s = 0.5), the user turning at half of yield_turn against the plan: 1 - 0.25.
+    assert yielded_alpha(0.5, 0.05, -0.4, 1.75, 0.5, 3.0, 0.1) == pytest.approx(0.375)
+    assert yielded_alpha(0.5, -0.3, 0.4, 1.75, 0.5, 3.0, 0.1) == pytest.approx(0.25)  # firm: f = 1
+    assert yielded_alpha(0.5, 0.3, 0.4, 1.75, 0.5, 3.0, 0.1) == 0.5  # the same way: no yield
+    assert yielded_alpha(1.0, -0.3, 0.4, 0.3, 0.5, 3.0, 0.1) == 1.0  # in danger: the plan keeps it
+    assert yielded_alpha(0.5, -0.3, 0.4, math.nan, 0.5, 3.0, 0.1) == 0.5  # unknown d_A: no yield
+    assert yielded_alpha(0.5, -0.3, 0.4, 1.75, 0.5, 3.0, 0.0) == 0.5  # off: eq. 8
+
+
+turn = st.floats(-1.0, 1.0)
+
+
+@given(st.floats(0.0, 1.0), turn, turn, st.floats(0.0, 6.0), st.floats(0.01, 0.5))
+def test_yielded_alpha_only_lowers_the_share_against_the_user(
+    a_w: float, omega_op: float, omega_r: float, d_A: float, yield_turn: float
+) -> None:
+    out = yielded_alpha(a_w, omega_op, omega_r, d_A, 0.5, 3.0, yield_turn)
+    assert 0.0 <= out <= a_w
+    if omega_op * omega_r >= 0.0 or d_A <= 0.5:
+        assert out == a_w
+    # A firmer turn against the plan, or more room, never gives the plan more of the steering.
+    assert yielded_alpha(a_w, 1.5 * omega_op, omega_r, d_A, 0.5, 3.0, yield_turn) <= out + 1e-12
+    assert yielded_alpha(a_w, omega_op, omega_r, d_A + 0.5, 0.5, 3.0, yield_turn) <= out + 1e-12
+
+
+def test_the_proposed_policies_yield_the_turn_to_a_user_turning_against_the_plan() -> None:
+    from wheelchair_assist.config import SharingConfig
+    from wheelchair_assist.intention import IntentionEstimate
+    from wheelchair_assist.planning import Scene
+    from wheelchair_assist.sharing import SharingContext, make_policy
+
+    def ctx(omega_op: float, d_A: float) -> SharingContext:
+        return SharingContext(
+            0.0, 0.05, np.zeros(3), (0.5, omega_op), (0.4, -0.5), True, (0.5, 0.0), d_A,
+            IntentionEstimate(np.ones(3), 1.0), Scene(), CHAIR,
+        )  # fmt: skip
+
+    for name in ("proposed", "confidence"):
+        policy = make_policy(SharingConfig(policy=name))  # type: ignore[arg-type]
+        a_v, a_w = assistance_gains(name, 1.75, 0.5, 3.0, 1.0)
+        against, along = policy.command(ctx(0.2, 1.75)), policy.command(ctx(-0.2, 1.75))
+        assert along.alpha_omega == pytest.approx(a_w) and against.alpha_omega == pytest.approx(a_w / 2)
+        assert against.alpha_v == along.alpha_v == pytest.approx(a_v)  # the speed's share is eq. 9's
+        assert against.omega == pytest.approx(0.75 * 0.2 + 0.25 * -0.5)
+        assert policy.command(ctx(0.2, 0.3)).alpha_omega == 1.0  # in danger the plan keeps the steering
+    uniform = make_policy(SharingConfig(policy="uniform"))
+    assert uniform.command(ctx(0.2, 1.75)).alpha_omega == pytest.approx(0.5)  # the paper's uniform: unchanged

@@ -460,11 +460,16 @@ class VfhConfig:
 @dataclass(frozen=True)
 class SharingConfig:
     """Control sharing (DESIGN 8): the policy and the danger interval ``[d_Amin, d_Amax]`` (m), and the
-    parameters of the arbitration baselines (issue 17), one section each."""
+    parameters of the arbitration baselines (issue 17), one section each.
+
+    ``yield_turn`` (rad/s): under the proposed and confidence policies, a user turning against the plan's
+    turn by this much takes the steering back in proportion to how far the chair is from danger
+    (:func:`~wheelchair_assist.sharing.yielded_alpha`; 0 turns it off, which is the paper's eq. 8)."""
 
     policy: Policy = "proposed"
     d_Amin: float = 0.5
     d_Amax: float = 3.0
+    yield_turn: float = 0.1
     collision_monitor: CollisionMonitorConfig = field(default_factory=CollisionMonitorConfig)
     blend: BlendConfig = field(default_factory=BlendConfig)
     gate: GateConfig = field(default_factory=GateConfig)
@@ -473,7 +478,7 @@ class SharingConfig:
 
     def __post_init__(self) -> None:
         _choice(self, "policy", POLICIES)
-        _non_negative(self, "d_Amin")
+        _non_negative(self, "d_Amin", "yield_turn")
         _positive(self, "d_Amax")
         if self.d_Amin >= self.d_Amax:
             raise ConfigError(f"d_Amin ({self.d_Amin}) must be < d_Amax ({self.d_Amax})", "d_Amin")

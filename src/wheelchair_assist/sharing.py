@@ -81,6 +81,26 @@ def alpha_v(alpha_omega: float | FloatArray) -> float | FloatArray:
     return np.asarray(out)
 
 
+def yielded_alpha(
+    a_w: float, omega_op: float, omega_r: float, d_A: float, d_Amin: float, d_Amax: float, yield_turn: float
+) -> float:
+    """The angular share ``a_w`` once the user's turn against the plan's is heard (issue 19).
+
+    When the user turns one way (``omega_op``, rad/s) and the plan the other (``omega_r``), the correction
+    is not in the direction of the user's intention, which is the paper's reason for sharing the turn at
+    all; so the share falls to ``a_w (1 - f s)``, with ``f = min(1, |omega_op| / yield_turn)`` how firmly
+    the user turns and ``s = (d_A - d_Amin) / (d_Amax - d_Amin)`` (clipped to [0, 1]) how far the chair
+    is from danger: below ``d_Amin`` the plan keeps all of its share, and the guard of DESIGN 11 stays on
+    whatever the share. Agreeing turns, a straight stick, an unknown ``d_A`` or ``yield_turn = 0`` leave
+    ``a_w`` as it is. Result in ``[0, a_w]``.
+    """
+    if yield_turn <= 0.0 or not omega_op * omega_r < 0.0 or not math.isfinite(d_A):
+        return a_w
+    f = min(1.0, abs(omega_op) / yield_turn)
+    s = min(1.0, max(0.0, (d_A - d_Amin) / (d_Amax - d_Amin)))
+    return a_w * (1.0 - f * s)
+
+
 class SharedCommand(NamedTuple):
     """A policy's command before the limits: ``(v, omega)`` (m/s, rad/s), and the shares ``alpha_v`` and
     ``alpha_omega`` (in [0, 1]) of it that are the assistance's."""
@@ -205,14 +225,22 @@ class UniformSharing(_DangerInterval):
 
 @dataclass(frozen=True)
 class ProposedSharing(_DangerInterval):
-    """``proposed``: eqs. 8-9, the user keeps at least ``1 - ALPHA_V_MAX`` of the speed."""
+    """``proposed``: eqs. 8-9, the user keeps at least ``1 - ALPHA_V_MAX`` of the speed. With
+    ``yield_turn`` > 0 a user turning against the plan's turn takes back part of the steering
+    (:func:`yielded_alpha`); the speed's share stays that of eq. 9."""
 
     name: str = "proposed"
     plans: bool = True
+    yield_turn: float = 0.0
 
     def gains(self, d_A: float, confidence: float) -> tuple[float, float]:
         a_w = self._alpha_omega(d_A)
         return float(alpha_v(a_w)), a_w
+
+    def shares(self, ctx: SharingContext) -> tuple[float, float]:
+        a_v, a_w = self.gains(ctx.d_A, ctx.intention.confidence)
+        a_w = yielded_alpha(a_w, ctx.command[1], ctx.reference[1], ctx.d_A, self.d_Amin, self.d_Amax, self.yield_turn)
+        return a_v, a_w
 
     def kept_speed(self, v_op: float) -> float:
         return (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
@@ -451,8 +479,8 @@ class VfhAssist(_FromScene):
 SHARING_POLICIES: dict[str, Callable[[SharingConfig], SharingPolicy]] = {
     "none": lambda c: NoAssistance(c.d_Amin, c.d_Amax),
     "uniform": lambda c: UniformSharing(c.d_Amin, c.d_Amax),
-    "proposed": lambda c: ProposedSharing(c.d_Amin, c.d_Amax),
-    "confidence": lambda c: ConfidenceSharing(c.d_Amin, c.d_Amax),
+    "proposed": lambda c: ProposedSharing(c.d_Amin, c.d_Amax, yield_turn=c.yield_turn),
+    "confidence": lambda c: ConfidenceSharing(c.d_Amin, c.d_Amax, yield_turn=c.yield_turn),
     "collision-monitor": lambda c: CollisionMonitor(c.collision_monitor),
     "blend-timid": lambda c: ConfidenceBlend("blend-timid", c.blend.timid_low, c.blend.timid_high, c.blend.alpha_max),
     "blend-aggressive": lambda c: ConfidenceBlend(
@@ -615,4 +643,5 @@ __all__ = [
     "policy_by_name",
     "rate_limit",
     "shared_command",
+    "yielded_alpha",
 ]
