@@ -52,6 +52,7 @@ def test_unknown_key_suggests(tmp_path: Path) -> None:
         ("chair:\n  footprint_radius: -0.4\n", "chair.footprint_radius", "> 0"),
         ("sharing:\n  d_Amin: 3.0\n  d_Amax: 1.0\n", "sharing.d_Amin", "must be < d_Amax"),
         ("sharing:\n  policy: proposd\n", "sharing.policy", "did you mean 'proposed'"),
+        ("sharing:\n  yield_turn: -0.1\n", "sharing.yield_turn", ">= 0"),
         ("social:\n  tau_s: 1.5\n", "social.tau_s", "(0, 1)"),
         ("intention:\n  r_min: 4.0\n", "intention.r_min", "r_max"),
         ("planner:\n  n_omega: 4\n", "planner.n_omega", "odd"),
