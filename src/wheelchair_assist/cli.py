@@ -694,6 +694,71 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     p.add_argument("new", type=Path, help="the suite.json after")
     p.add_argument("--out", type=Path, default=None, metavar="MD", help="also write the comparison as markdown")
     p.set_defaults(handler=_cmd_suite_diff)
+    p = sub.add_parser(
+        "oracle",
+        help="could anyone have got through? each scene with the people's future known (the suite's failures)",
+    )
+    p.add_argument("--from", dest="from_suite", type=Path, default=None, metavar="SUITE_JSON",
+                   help="the scenes where --policy failed in this suite.json (its seed and users)")  # fmt: skip
+    p.add_argument("--policy", default="proposed", help="with --from: whose failures (default proposed)")
+    p.add_argument("--families", default=None, help="comma-separated families (default: all; without --from)")
+    p.add_argument("--scenes", type=int, default=10, help="scenes per family (default 10; without --from)")
+    p.add_argument("--only", default=None, metavar="I,J", help="only the scenes of these numbers")
+    p.add_argument("--seed", type=int, default=0, help="the suite's master seed (without --from)")
+    p.add_argument("--speed", default="0.4,0.8", metavar="V,...",
+                   help="the grid chair's speeds in m/s (default 0.4,0.8: the plans' pace and a user's)")  # fmt: skip
+    p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
+    p.add_argument("--json", type=Path, default=None, metavar="OUT", help="also write the answers as JSON")
+    p.set_defaults(handler=_cmd_oracle)
+
+
+def _cmd_oracle(args: argparse.Namespace) -> int:
+    import json
+
+    from .experiments.oracle import oracle, oracle_markdown
+    from .experiments.suite import trial_seed
+    from .sim.families import FAMILY_NAMES, build_scene, generate_scene
+
+    try:
+        speeds = tuple(float(v) for v in _csv(args.speed))
+        if args.from_suite is not None:
+            doc = json.loads(Path(args.from_suite).read_text(encoding="utf-8"))
+            seed = int(doc["suite"]["seed"])
+            users = tuple(doc["suite"]["users"])
+            cases = [
+                (t["family"], int(t["scene"]), int(t["seed"]), f"{args.policy}: {t['outcome']}")
+                for t in doc["per_trial"]
+                if t["policy"] == args.policy and t["outcome"] != "success"
+            ]
+            if not any(t["policy"] == args.policy for t in doc["per_trial"]):
+                raise ValueError(f"{args.from_suite} has no trial of policy {args.policy!r}")
+        else:
+            seed, users = args.seed, None
+            families = _csv(args.families) if args.families else FAMILY_NAMES
+            indices = [int(i) for i in _csv(args.only)] if args.only else list(range(args.scenes))
+            cases = [(f, i, trial_seed(seed, f, i, 0), "") for f in families for i in indices]
+        rows = []
+        for family, index, trial_seed_, note in cases:
+            kw = {} if users is None else {"users": users}
+            spec = generate_scene(family, index, seed, data_dir=args.data_dir, **kw)
+            world = build_scene(spec, args.data_dir)
+            for v in speeds:
+                rows.append((spec.name, note, oracle(world, trial_seed_, v)))
+                print(f"{spec.name}: {v:g} m/s: {rows[-1][2].arrival_s}", file=sys.stderr, flush=True)
+    except (OSError, KeyError, TypeError) as exc:
+        print(f"wheelchair-assist: error: {exc!r}", file=sys.stderr)
+        return 2
+    except (ValueError, ImportError) as exc:
+        return _one_line_error(exc)
+    if not rows:
+        print("no scene to check (no failure of that policy)")
+        return 0
+    print(oracle_markdown(rows), end="")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps([{**r.as_dict(), "trial": note} for _, note, r in rows], indent=1) + "\n")
+        print(f"wrote {args.json}")
+    return 0
 
 
 # ---- end of the simulator block ------------------------------------------------------------------

@@ -1,0 +1,229 @@
+"""Could anyone have got through? An omniscient reachability check of a scene (issue 19).
+
+``wheelchair-assist oracle`` asks of a scene what no local planner can know: with every person's
+future known, is there any way from the chair's start to its goal within the timeout? People replayed
+from a recording do not react to the chair, so their future is the recording's and the answer is
+exact; people that do react (reactive replay, simulated walkers) are moved as if the chair were absent,
+and the answer is marked approximate.
+
+The chair is a disc (its footprint's bounding radius) on a grid whose cell it crosses in one step at
+``speed`` m/s, in any of the 8 directions (so up to 1.41 times that diagonally), with no acceleration
+limit and no turning: an optimistic chair. "No way" then means that no chair of that size and speed
+gets through; "a way" bounds what a planner could have done. Two answers are given: with no contact at
+all (``arrival_s``), and with people allowed to walk into the chair while it waits (``arrival_waiting_s``:
+a suffered contact, which DESIGN 12 does not count against the chair).
+
+The kernels (:func:`disc_mask`, :func:`stamp_discs`, :func:`reach`) work on boolean grids indexed
+``[i, j]`` for the cell centred at ``origin + cell * (i, j)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import binary_dilation
+
+from ..geometry import FloatArray, point_segment_distances
+from ..sim.episode import Episode
+from ..sim.world import World
+
+#: The 8-neighbourhood and the cell itself: one step of the grid chair.
+_MOVES = np.ones((3, 3), dtype=bool)
+
+
+def disc_mask(radius: float, cell: float) -> np.ndarray:
+    """Boolean ``(2k + 1, 2k + 1)`` mask of the cells whose centre is closer than ``radius`` (m) to the
+    centre cell, for cells of ``cell`` m."""
+    if not (radius > 0.0 and cell > 0.0):
+        raise ValueError(f"radius ({radius}) and cell ({cell}) must be > 0")
+    k = math.ceil(radius / cell)
+    off = np.arange(-k, k + 1)
+    di, dj = np.meshgrid(off, off, indexing="ij")
+    return np.asarray(np.hypot(di, dj) * cell < radius)
+
+
+def stamp_discs(
+    shape: tuple[int, int], origin: FloatArray, cell: float, centres: FloatArray, mask: np.ndarray
+) -> np.ndarray:
+    """Boolean grid of ``shape``: True where ``mask`` (from :func:`disc_mask`) centred at the cell
+    nearest each of ``centres (K, 2)`` (m) covers it."""
+    occ = np.zeros(shape, dtype=bool)
+    c = np.asarray(centres, dtype=float).reshape(-1, 2)
+    if c.shape[0] == 0:
+        return occ
+    k = mask.shape[0] // 2
+    ij = np.round((c - np.asarray(origin, dtype=float).reshape(1, 2)) / cell).astype(np.int64)
+    for i, j in ij:
+        i0, j0 = int(i) - k, int(j) - k
+        a0, a1 = max(0, i0), min(shape[0], i0 + mask.shape[0])
+        b0, b1 = max(0, j0), min(shape[1], j0 + mask.shape[1])
+        if a0 < a1 and b0 < b1:
+            occ[a0:a1, b0:b1] |= mask[a0 - i0 : a1 - i0, b0 - j0 : b1 - j0]
+    return occ
+
+
+@dataclass(frozen=True)
+class Reach:
+    """When the goal was first reached (in steps; None: never), with no contact and with waiting allowed."""
+
+    strict: int | None
+    waiting: int | None
+
+
+def reach(
+    free: Iterable[np.ndarray], static: np.ndarray, start: tuple[int, int], goal: np.ndarray, steps: int
+) -> Reach:
+    """Time-expanded reachability on a grid.
+
+    ``free`` yields, for steps 1, 2, ..., the cells free at that step (boolean grids of ``static``'s
+    shape); ``static`` the cells free of walls; ``start`` the start cell (reached at step 0); ``goal``
+    the goal cells. Each step a reached cell reaches its 8 neighbours and itself where they are free.
+    With waiting allowed, a reached cell off the walls also stays reached when a person covers it (they
+    walk into the waiting chair). At most ``steps`` steps; stops once both answers are known.
+    """
+    strict = np.zeros(static.shape, dtype=bool)
+    strict[start] = True
+    waiting = strict.copy()
+    found: dict[str, int] = {}
+    if goal[start]:
+        return Reach(0, 0)
+    for k, here in enumerate(free, start=1):
+        if k > steps:
+            break
+        if "strict" not in found:
+            strict = binary_dilation(strict, _MOVES) & here
+            if (strict & goal).any():
+                found["strict"] = k
+        if "waiting" not in found:
+            waiting = (binary_dilation(waiting, _MOVES) & here) | (waiting & static)
+            if (waiting & goal).any():
+                found["waiting"] = k
+        if len(found) == 2 or (not (strict.any() or "strict" in found) and not waiting.any()):
+            break
+    return Reach(found.get("strict"), found.get("waiting"))
+
+
+@dataclass(frozen=True)
+class OracleResult:
+    """The answer for one scene: arrival times (s; None: no way within the timeout) at ``speed`` (m/s) on
+    cells of ``cell`` m, the timeout (s), the straight-line distance start-goal (m), and whether the
+    people's future was exact (none of them reacts to the chair)."""
+
+    scene: str
+    speed: float
+    cell: float
+    arrival_s: float | None
+    arrival_waiting_s: float | None
+    timeout_s: float
+    straight_line_m: float
+    exact: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "scene": self.scene,
+            "speed": self.speed,
+            "cell": self.cell,
+            "arrival_s": self.arrival_s,
+            "arrival_waiting_s": self.arrival_waiting_s,
+            "timeout_s": self.timeout_s,
+            "straight_line_m": self.straight_line_m,
+            "exact": self.exact,
+        }
+
+
+def people_exact(world: World) -> bool:
+    """True when no person reacts to the chair (plain replay, no simulated people): their future is known."""
+    return not world.replay.reactive and len(world.people) == 0
+
+
+def oracle(world: World, seed: int, speed: float = 0.4, *, max_cell: float = 0.1, margin: float = 4.0) -> OracleResult:
+    """Is there a way from ``world``'s start to its goal within its timeout for a disc chair at ``speed``
+    (m/s), the people moving as in the trial of ``seed`` (module docstring)?
+
+    The cell is what the chair crosses in a whole number of the world's steps at ``speed``, at most
+    ``max_cell`` m; the grid covers the start and the goal with ``margin`` m round them, inside the walls'
+    extent.
+    """
+    if not speed > 0.0 or not math.isfinite(speed):
+        raise ValueError(f"speed must be a finite number > 0 m/s, got {speed!r}")
+    dt = world.dt
+    sub = max(1, math.floor(max_cell / (speed * dt) + 1e-9))
+    cell = speed * dt * sub
+    ep = Episode(world, "none")
+    ep.reset(seed)
+    r_chair = ep.footprint.bounding_radius
+    r_person = world.social_force.person_radius
+    start = np.asarray(world.chair_start[:2], dtype=float)
+    goal = np.asarray(world.chair_goal[:2], dtype=float)
+    segs = np.asarray(world.walls.segments, dtype=float).reshape(-1, 4)
+    lo, hi = np.minimum(start, goal) - margin, np.maximum(start, goal) + margin
+    if segs.shape[0]:
+        ends = segs.reshape(-1, 2)
+        lo, hi = np.maximum(lo, ends.min(axis=0) - cell), np.minimum(hi, ends.max(axis=0) + cell)
+    shape = (math.ceil((hi[0] - lo[0]) / cell) + 1, math.ceil((hi[1] - lo[1]) / cell) + 1)
+    ii, jj = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
+    centres = np.column_stack([lo[0] + cell * ii.ravel(), lo[1] + cell * jj.ravel()])
+    static = np.ones(shape, dtype=bool)
+    if segs.shape[0]:
+        static = (point_segment_distances(centres, segs).min(axis=1) > r_chair).reshape(shape)
+    goal_cells = (np.hypot(centres[:, 0] - goal[0], centres[:, 1] - goal[1]) <= world.goal_tolerance).reshape(shape)
+    s_ij = (int(np.clip(round((start[0] - lo[0]) / cell), 0, shape[0] - 1)),
+            int(np.clip(round((start[1] - lo[1]) / cell), 0, shape[1] - 1)))  # fmt: skip
+    static[s_ij] = True  # the start is where the chair is, whatever the grid's rounding
+    mask = disc_mask(r_chair + r_person, cell)
+    steps = math.floor(world.sim.timeout / (sub * dt))
+
+    # A person and the chair must not swap cells between two frames: what they close in a step stays
+    # below a person's disc's width (about 5 m/s at the plans' pace; checked on every frame).
+    bound = 2.0 * (r_chair + r_person) - 2.0 * cell
+
+    def frames() -> Iterable[np.ndarray]:
+        prev = ep.people.snapshot()
+        for _ in range(steps):
+            for _ in range(sub):
+                ep.people.step(dt, None)
+            snap = ep.people.snapshot()
+            both = np.logical_and(prev.present, snap.present)
+            if both.any() and float(np.hypot(*(snap.xy[both] - prev.xy[both]).T).max()) > bound:
+                raise ValueError(f"{world.name}: a person moves over {bound:.2f} m in {sub * dt:.2f} s; lower max_cell")
+            prev = snap
+            yield static & ~stamp_discs(shape, lo, cell, snap.xy[snap.present], mask)
+
+    got = reach(frames(), static, s_ij, goal_cells, steps)
+    step_s = sub * dt
+    return OracleResult(
+        scene=world.name,
+        speed=speed,
+        cell=cell,
+        arrival_s=None if got.strict is None else got.strict * step_s,
+        arrival_waiting_s=None if got.waiting is None else got.waiting * step_s,
+        timeout_s=world.sim.timeout,
+        straight_line_m=float(np.hypot(*(goal - start))),
+        exact=people_exact(world),
+    )
+
+
+def oracle_markdown(rows: Sequence[tuple[str, str, OracleResult]]) -> str:
+    """A table of oracle answers, one row per ``(scene, note, result)``."""
+
+    def t(v: float | None) -> str:
+        return "no way" if v is None else f"{v:.1f} s"
+
+    lines = [
+        "| scene | trial | straight line | speed | no contact | waiting allowed | timeout | people |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for scene, note, r in rows:
+        people = "exact (replayed)" if r.exact else "approximate (they react)"
+        lines.append(
+            f"| {scene} | {note} | {r.straight_line_m:.1f} m | {r.speed:g} m/s | {t(r.arrival_s)} | "
+            f"{t(r.arrival_waiting_s)} | {r.timeout_s:.0f} s | {people} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["OracleResult", "Reach", "disc_mask", "oracle", "oracle_markdown", "people_exact", "reach", "stamp_discs"]
