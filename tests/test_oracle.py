@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -87,8 +88,31 @@ def test_oracle_on_a_turn_scene_is_bounded_by_the_straight_line() -> None:
     assert r.arrival_waiting_s <= r.arrival_s <= r.timeout_s
     # 8 directions: at most sqrt(2) times faster than the speed along the straight line (less the tolerance).
     assert r.arrival_s >= (r.straight_line_m - world.goal_tolerance) / (math.sqrt(2.0) * 0.5) - 1e-9
+    # The way drawn is a way: from the start to the goal, a cell (or a diagonal) a step at most.
+    way = r.way
+    assert way is not None and way[-1, 0] == pytest.approx(r.arrival_s)
+    assert np.hypot(*(way[0, 1:] - world.chair_start[:2])) <= r.cell
+    assert np.hypot(*(way[-1, 1:] - world.chair_goal[:2])) <= world.goal_tolerance + 1e-9
+    assert (np.hypot(*np.diff(way[:, 1:], axis=0).T) <= math.sqrt(2.0) * r.cell + 1e-9).all()
     with pytest.raises(ValueError, match="speed"):
         oracle(world, 0, 0.0)
+
+
+def test_backtrack_finds_a_way_through_the_opening() -> None:
+    from wheelchair_assist.experiments.oracle import backtrack
+
+    barrier = np.zeros((30, 5), dtype=bool)
+    barrier[10, :4] = True  # a wall with a gap at j = 4
+    goal = np.zeros((30, 5), dtype=bool)
+    goal[29, 0] = True
+    frames = _corridor(100, dict.fromkeys(range(1, 101), barrier))
+    history: list[np.ndarray] = []
+    got = reach(frames, np.ones((30, 5), dtype=bool), (0, 0), goal, 100, history)
+    assert got.strict is not None
+    cells = backtrack(history[: got.strict + 1], goal)
+    assert cells[0] == (0, 0) and cells[-1] == (29, 0) and len(cells) == got.strict + 1
+    assert all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= 1 for a, b in itertools.pairwise(cells))
+    assert (10, 4) in cells and not any(barrier[c] for c in cells)
 
 
 def test_the_crowds_timeouts_had_a_way_through(shared_data: Path) -> None:
@@ -114,8 +138,10 @@ def test_oracle_command_checks_a_suites_failures(tmp_path: Path, capsys: pytest.
     f = tmp_path / "suite.json"
     f.write_text(json.dumps(doc))
     out = tmp_path / "oracle.json"
-    assert main(["oracle", "--from", str(f), "--speed", "0.5", "--json", str(out)]) == 0
+    plots = tmp_path / "plots"
+    assert main(["oracle", "--from", str(f), "--speed", "0.5", "--json", str(out), "--plot", str(plots)]) == 0
     text = capsys.readouterr().out
+    assert (plots / "turn-s1-000.png").stat().st_size > 10_000
     assert "| turn-s1-000 | proposed: timeout |" in text and "turn-s1-001" not in text
     rows = json.loads(out.read_text())
     assert len(rows) == 1 and rows[0]["speed"] == 0.5 and rows[0]["arrival_s"] is not None

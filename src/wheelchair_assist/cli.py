@@ -709,6 +709,8 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
                    help="the grid chair's speeds in m/s (default 0.4,0.8: the plans' pace and a user's)")  # fmt: skip
     p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
     p.add_argument("--json", type=Path, default=None, metavar="OUT", help="also write the answers as JSON")
+    p.add_argument("--plot", type=Path, default=None, metavar="DIR",
+                   help="a figure per scene: the way found at the first speed beside --policy's trial")  # fmt: skip
     p.set_defaults(handler=_cmd_oracle)
 
 
@@ -738,6 +740,7 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
             indices = [int(i) for i in _csv(args.only)] if args.only else list(range(args.scenes))
             cases = [(f, i, trial_seed(seed, f, i, 0), "") for f in families for i in indices]
         rows = []
+        plots: list[Path] = []
         for family, index, trial_seed_, note in cases:
             kw = {} if users is None else {"users": users}
             spec = generate_scene(family, index, seed, data_dir=args.data_dir, **kw)
@@ -745,6 +748,18 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
             for v in speeds:
                 rows.append((spec.name, note, oracle(world, trial_seed_, v)))
                 print(f"{spec.name}: {v:g} m/s: {rows[-1][2].arrival_s}", file=sys.stderr, flush=True)
+            if args.plot is not None:
+                from .experiments.oracle import trial_tracks
+                from .viz.oracle import plot_oracle_way
+
+                first = rows[-len(speeds)][2]
+                xy, tracks = trial_tracks(world, args.policy, trial_seed_)
+                arrival = "no way" if first.arrival_s is None else f"a way in {first.arrival_s:.1f} s"
+                title = f"{spec.name} ({spec.user.impairment}): {arrival} at {first.speed:g} m/s; {args.policy} in grey"
+                plots.append(
+                    plot_oracle_way(world.walls.segments, world.chair_start, world.chair_goal, first.way, xy, tracks,
+                                    args.plot / f"{spec.name}.png", title, f"{args.policy}, its trial")
+                )  # fmt: skip
     except (OSError, KeyError, TypeError) as exc:
         print(f"wheelchair-assist: error: {exc!r}", file=sys.stderr)
         return 2
@@ -758,6 +773,8 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps([{**r.as_dict(), "trial": note} for _, note, r in rows], indent=1) + "\n")
         print(f"wrote {args.json}")
+    for f in plots:
+        print(f"wrote {f}")
     return 0
 
 

@@ -75,7 +75,12 @@ class Reach:
 
 
 def reach(
-    free: Iterable[np.ndarray], static: np.ndarray, start: tuple[int, int], goal: np.ndarray, steps: int
+    free: Iterable[np.ndarray],
+    static: np.ndarray,
+    start: tuple[int, int],
+    goal: np.ndarray,
+    steps: int,
+    history: list[np.ndarray] | None = None,
 ) -> Reach:
     """Time-expanded reachability on a grid.
 
@@ -83,12 +88,15 @@ def reach(
     shape); ``static`` the cells free of walls; ``start`` the start cell (reached at step 0); ``goal``
     the goal cells. Each step a reached cell reaches its 8 neighbours and itself where they are free.
     With waiting allowed, a reached cell off the walls also stays reached when a person covers it (they
-    walk into the waiting chair). At most ``steps`` steps; stops once both answers are known.
+    walk into the waiting chair). At most ``steps`` steps; stops once both answers are known. A
+    ``history`` list gets the cells reached with no contact at each step from 0 (for :func:`backtrack`).
     """
     strict = np.zeros(static.shape, dtype=bool)
     strict[start] = True
     waiting = strict.copy()
     found: dict[str, int] = {}
+    if history is not None:
+        history.append(strict.copy())
     if goal[start]:
         return Reach(0, 0)
     for k, here in enumerate(free, start=1):
@@ -96,6 +104,8 @@ def reach(
             break
         if "strict" not in found:
             strict = binary_dilation(strict, _MOVES) & here
+            if history is not None:
+                history.append(strict.copy())
             if (strict & goal).any():
                 found["strict"] = k
         if "waiting" not in found:
@@ -107,11 +117,31 @@ def reach(
     return Reach(found.get("strict"), found.get("waiting"))
 
 
-@dataclass(frozen=True)
+def backtrack(history: Sequence[np.ndarray], goal: np.ndarray) -> list[tuple[int, int]]:
+    """The cells ``[(i, j)]`` of one way with no contact, step 0 to the last of ``history`` (the grids
+    :func:`reach` kept, the last one touching ``goal``): from a goal cell reached last, each step back to
+    a neighbour (or the cell itself) reached one step earlier."""
+    last = np.argwhere(history[-1] & goal)
+    if last.shape[0] == 0:
+        raise ValueError("the last grid of the history reaches no goal cell")
+    i, j = (int(v) for v in last[0])
+    cells = [(i, j)]
+    for grid in reversed(history[:-1]):
+        a0, b0 = max(0, i - 1), max(0, j - 1)
+        near = np.argwhere(grid[a0 : i + 2, b0 : j + 2])
+        # Prefer staying (a wait), then the straightest move: the way drawn is one of many.
+        order = np.argsort(np.hypot(near[:, 0] + a0 - i, near[:, 1] + b0 - j), kind="stable")
+        i, j = int(near[order[0], 0]) + a0, int(near[order[0], 1]) + b0
+        cells.append((i, j))
+    return cells[::-1]
+
+
+@dataclass(frozen=True, eq=False)
 class OracleResult:
     """The answer for one scene: arrival times (s; None: no way within the timeout) at ``speed`` (m/s) on
-    cells of ``cell`` m, the timeout (s), the straight-line distance start-goal (m), and whether the
-    people's future was exact (none of them reacts to the chair)."""
+    cells of ``cell`` m, the timeout (s), the straight-line distance start-goal (m), whether the
+    people's future was exact (none of them reacts to the chair), and one way with no contact, ``way
+    (K, 3)``: time (s), x, y (m) each step (None without one)."""
 
     scene: str
     speed: float
@@ -121,6 +151,7 @@ class OracleResult:
     timeout_s: float
     straight_line_m: float
     exact: bool
+    way: FloatArray | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -132,6 +163,7 @@ class OracleResult:
             "timeout_s": self.timeout_s,
             "straight_line_m": self.straight_line_m,
             "exact": self.exact,
+            "way": None if self.way is None else np.round(self.way, 3).tolist(),
         }
 
 
@@ -193,8 +225,14 @@ def oracle(world: World, seed: int, speed: float = 0.4, *, max_cell: float = 0.1
             prev = snap
             yield static & ~stamp_discs(shape, lo, cell, snap.xy[snap.present], mask)
 
-    got = reach(frames(), static, s_ij, goal_cells, steps)
+    history: list[np.ndarray] = []
+    got = reach(frames(), static, s_ij, goal_cells, steps, history)
     step_s = sub * dt
+    way = None
+    if got.strict is not None:
+        cells = np.asarray(backtrack(history[: got.strict + 1], goal_cells), dtype=float)
+        t = step_s * np.arange(cells.shape[0], dtype=float)
+        way = np.column_stack([t, lo[0] + cell * cells[:, 0], lo[1] + cell * cells[:, 1]])
     return OracleResult(
         scene=world.name,
         speed=speed,
@@ -204,7 +242,25 @@ def oracle(world: World, seed: int, speed: float = 0.4, *, max_cell: float = 0.1
         timeout_s=world.sim.timeout,
         straight_line_m=float(np.hypot(*(goal - start))),
         exact=people_exact(world),
+        way=way,
     )
+
+
+def trial_tracks(world: World, policy: str, seed: int) -> tuple[FloatArray, list[FloatArray]]:
+    """The chair's path ``(N, 2)`` in the trial of ``seed`` under ``policy``, and each person's track
+    ``(T_k, 2)`` (m) while present, for drawing beside the oracle's way."""
+    ep = Episode(world, policy, frames=True)
+    ep.reset(seed)
+    while not ep.done:
+        ep.step()
+    tr = ep.trace()
+    xy = np.column_stack([tr.columns["x"], tr.columns["y"]])
+    if not tr.people_xy:
+        return xy, []
+    people = np.stack(tr.people_xy)
+    present = np.stack(tr.people_present).astype(bool)
+    tracks = [people[present[:, k], k] for k in range(people.shape[1])]
+    return xy, [t for t in tracks if t.shape[0]]
 
 
 def oracle_markdown(rows: Sequence[tuple[str, str, OracleResult]]) -> str:
@@ -226,4 +282,15 @@ def oracle_markdown(rows: Sequence[tuple[str, str, OracleResult]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["OracleResult", "Reach", "disc_mask", "oracle", "oracle_markdown", "people_exact", "reach", "stamp_discs"]
+__all__ = [
+    "OracleResult",
+    "Reach",
+    "backtrack",
+    "disc_mask",
+    "oracle",
+    "oracle_markdown",
+    "people_exact",
+    "reach",
+    "stamp_discs",
+    "trial_tracks",
+]
