@@ -771,7 +771,8 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
     print(oracle_markdown(rows), end="")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps([{**r.as_dict(), "trial": note} for _, note, r in rows], indent=1) + "\n")
+        lines = [json.dumps({**r.as_dict(), "trial": note}) for _, note, r in rows]  # one answer a line
+        args.json.write_text("[\n" + ",\n".join(lines) + "\n]\n")
         print(f"wrote {args.json}")
     for f in plots:
         print(f"wrote {f}")

@@ -26,7 +26,15 @@ def plot_oracle_way(
     people's tracks (each ``(T, 2)``, faint), a trial's ``trajectory (N, 2)`` (grey) and the oracle's
     ``way (K, 3)`` (time, x, y; coloured by time), all in m."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    pts = [np.asarray(segments, dtype=float).reshape(-1, 2), np.asarray(start, dtype=float)[:2].reshape(1, 2),
+           np.asarray(goal, dtype=float)[:2].reshape(1, 2)]  # fmt: skip
+    if way is not None:
+        pts.append(np.asarray(way, dtype=float).reshape(-1, 3)[:, 1:])
+    if trajectory is not None:
+        pts.append(np.asarray(trajectory, dtype=float).reshape(-1, 2))
+    ext = np.ptp(np.vstack(pts), axis=0) + 2.0
+    wide = ext[0] > 1.6 * ext[1]  # a corridor: the colour bar goes under it
+    fig, ax = plt.subplots(figsize=(10.0, min(8.0, 10.0 * ext[1] / ext[0] + 2.2)) if wide else (6.8, 5.8))
     for s in np.asarray(segments, dtype=float).reshape(-1, 4):
         ax.plot(s[[0, 2]], s[[1, 3]], color="k", lw=2)
     for xy in people:
@@ -40,13 +48,13 @@ def plot_oracle_way(
     if way is not None and len(way):
         w = np.asarray(way, dtype=float).reshape(-1, 3)
         sc = ax.scatter(w[:, 1], w[:, 2], c=w[:, 0], cmap="viridis", s=6, zorder=3, label="a way with no contact")
-        fig.colorbar(sc, ax=ax, label="time on the way [s]")
+        fig.colorbar(sc, ax=ax, label="time on the way [s]", orientation="horizontal" if wide else "vertical")
     ax.plot(*np.asarray(start, dtype=float)[:2], "ks", ms=6)
     ax.plot(*np.asarray(goal, dtype=float)[:2], "*", color="gold", mec="k", ms=14)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.12) if wide else (0.0, 1.0), fontsize=8, ncol=2 if wide else 1)
     if title:
         ax.set_title(title, fontsize=9)
     fig.tight_layout()
