@@ -198,3 +198,10 @@ def test_the_proposed_policies_yield_the_turn_to_a_user_turning_against_the_plan
         assert policy.command(ctx(0.2, 0.3)).alpha_omega == 1.0  # in danger the plan keeps the steering
     uniform = make_policy(SharingConfig(policy="uniform"))
     assert uniform.command(ctx(0.2, 1.75)).alpha_omega == pytest.approx(0.5)  # the paper's uniform: unchanged
+    from wheelchair_assist.sharing import shared_command
+
+    for name in ("proposed", "confidence", "uniform"):
+        policy = make_policy(SharingConfig(policy=name))  # type: ignore[arg-type]
+        want = policy.command(ctx(0.2, 1.75))
+        got = shared_command(SharingConfig(policy=name), 1.75, 0.5, 0.2, 0.4, -0.5, 1.0)  # type: ignore[arg-type]
+        assert got == pytest.approx((want.v, want.omega, want.alpha_v, want.alpha_omega))

@@ -605,8 +605,12 @@ def shared_command(
     omega_r: float,
     confidence: float = 1.0,
 ) -> tuple[float, float, float, float]:
-    """Gains and blend in one call: returns ``(v, omega, alpha_v, alpha_omega)`` before clipping."""
+    """Gains and blend in one call: returns ``(v, omega, alpha_v, alpha_omega)`` before clipping. Under
+    ``proposed`` and ``confidence`` the turn is yielded to a user turning against the plan, as the
+    policies do (:func:`yielded_alpha`, ``cfg.yield_turn``)."""
     a_v, a_w = assistance_gains(cfg.policy, d_A, cfg.d_Amin, cfg.d_Amax, confidence)
+    if cfg.policy in ("proposed", "confidence"):
+        a_w = yielded_alpha(a_w, omega_op, omega_r, d_A, cfg.d_Amin, cfg.d_Amax, cfg.yield_turn)
     v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
     return v, w, a_v, a_w
 
