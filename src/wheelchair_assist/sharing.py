@@ -237,10 +237,14 @@ class ProposedSharing(_DangerInterval):
         a_w = self._alpha_omega(d_A)
         return float(alpha_v(a_w)), a_w
 
+    def turn_shares(self, d_A: float, confidence: float, omega_op: float, omega_r: float) -> tuple[float, float]:
+        """The shares at ``d_A`` and ``P_g`` with the turn yielded to a user turning ``omega_op`` against
+        the plan's ``omega_r`` (rad/s)."""
+        a_v, a_w = self.gains(d_A, confidence)
+        return a_v, yielded_alpha(a_w, omega_op, omega_r, d_A, self.d_Amin, self.d_Amax, self.yield_turn)
+
     def shares(self, ctx: SharingContext) -> tuple[float, float]:
-        a_v, a_w = self.gains(ctx.d_A, ctx.intention.confidence)
-        a_w = yielded_alpha(a_w, ctx.command[1], ctx.reference[1], ctx.d_A, self.d_Amin, self.d_Amax, self.yield_turn)
-        return a_v, a_w
+        return self.turn_shares(ctx.d_A, ctx.intention.confidence, ctx.command[1], ctx.reference[1])
 
     def kept_speed(self, v_op: float) -> float:
         return (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
@@ -607,10 +611,12 @@ def shared_command(
 ) -> tuple[float, float, float, float]:
     """Gains and blend in one call: returns ``(v, omega, alpha_v, alpha_omega)`` before clipping. Under
     ``proposed`` and ``confidence`` the turn is yielded to a user turning against the plan, as the
-    policies do (:func:`yielded_alpha`, ``cfg.yield_turn``)."""
-    a_v, a_w = assistance_gains(cfg.policy, d_A, cfg.d_Amin, cfg.d_Amax, confidence)
-    if cfg.policy in ("proposed", "confidence"):
-        a_w = yielded_alpha(a_w, omega_op, omega_r, d_A, cfg.d_Amin, cfg.d_Amax, cfg.yield_turn)
+    policies do (:meth:`ProposedSharing.turn_shares`, ``cfg.yield_turn``)."""
+    policy = make_policy(cfg)
+    if isinstance(policy, ProposedSharing):
+        a_v, a_w = policy.turn_shares(d_A, confidence, omega_op, omega_r)
+    else:
+        a_v, a_w = assistance_gains(cfg.policy, d_A, cfg.d_Amin, cfg.d_Amax, confidence)
     v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
     return v, w, a_v, a_w
 

@@ -30,6 +30,7 @@ from scipy.ndimage import binary_dilation
 from ..geometry import FloatArray, point_segment_distances
 from ..sim.episode import Episode
 from ..sim.world import World
+from .batch import run_trial
 
 #: The 8-neighbourhood and the cell itself: one step of the grid chair.
 _MOVES = np.ones((3, 3), dtype=bool)
@@ -102,7 +103,7 @@ def reach(
     for k, here in enumerate(free, start=1):
         if k > steps:
             break
-        if "strict" not in found:
+        if "strict" not in found and strict.any():
             strict = binary_dilation(strict, _MOVES) & here
             if history is not None:
                 history.append(strict.copy())
@@ -112,7 +113,8 @@ def reach(
             waiting = (binary_dilation(waiting, _MOVES) & here) | (waiting & static)
             if (waiting & goal).any():
                 found["waiting"] = k
-        if len(found) == 2 or (not (strict.any() or "strict" in found) and not waiting.any()):
+        # Waiting never loses a cell, so it runs until found; the strict search ends once found or caught.
+        if "waiting" in found and ("strict" in found or not strict.any()):
             break
     return Reach(found.get("strict"), found.get("waiting"))
 
@@ -249,11 +251,8 @@ def oracle(world: World, seed: int, speed: float = 0.4, *, max_cell: float = 0.1
 def trial_tracks(world: World, policy: str, seed: int) -> tuple[FloatArray, list[FloatArray]]:
     """The chair's path ``(N, 2)`` in the trial of ``seed`` under ``policy``, and each person's track
     ``(T_k, 2)`` (m) while present, for drawing beside the oracle's way."""
-    ep = Episode(world, policy, frames=True)
-    ep.reset(seed)
-    while not ep.done:
-        ep.step()
-    tr = ep.trace()
+    tr = run_trial(world, policy, None, None, 0, seed, keep_trace=True).trace
+    assert tr is not None  # kept: keep_trace
     xy = np.column_stack([tr.columns["x"], tr.columns["y"]])
     if not tr.people_xy:
         return xy, []
