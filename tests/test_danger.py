@@ -133,6 +133,19 @@ def test_capsules_block_like_the_swept_bodies_they_are() -> None:
     assert np.array_equal(boxed, 1.2 - poses[:, 0] - square.bounding_radius - 0.25 <= 0.0)
 
 
+def test_an_escape_may_stay_where_the_chair_is_but_not_slide_along() -> None:
+    # The chair touches a body (gap -0.05 m). A plan that waits there, or turns in place, goes no deeper:
+    # never blocked (a duplicate of the chair's pose used to be, as "along"); sliding along it is.
+    caps = np.array([[0.0, 0.65, 0.0, 0.65, 0.25]])
+    empty = {"points": np.zeros((0, 2)), "segments": np.zeros((0, 4)), "contours": np.zeros((0, 0, 2))}
+    stay = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.4], [0.0, 0.0, 1.2]])
+    assert not blocked_poses(stay, FP, capsules=caps, escape=True, **empty).any()  # type: ignore[arg-type]
+    along = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.05, 0.0]])
+    blocked = blocked_poses(along, FP, capsules=caps, escape=True, **empty)  # type: ignore[arg-type]
+    assert blocked.tolist() == [False, False, False, True]  # 0.1 m sideways touches 8 mm less deeply; the last, deeper
+    assert blocked_poses(stay, FP, capsules=caps, **empty)[1:].all()  # type: ignore[arg-type]  # no escape
+
+
 @pytest.mark.parametrize("escape", [False, True])
 @pytest.mark.parametrize("disc", [True, False])
 def test_first_blocked_is_the_first_of_blocked_poses(escape: bool, disc: bool) -> None:

@@ -236,7 +236,9 @@ def blocked_poses(
     blocked = np.zeros(poses.shape[0], dtype=bool)
     for g in _signed_gaps(xy, footprint.radius + margin, points, segments, contours, capsule_gaps - margin):
         blocked |= ((g <= 0.0) & (g <= g[0:1])).any(axis=1)
-    blocked[0] = False
+    # Where the chair is, it stays: poses[0], and any later pose at its place (a disc turning in place, a
+    # plan that waits), touch nothing more deeply than the chair does now.
+    blocked[np.hypot(xy[:, 0] - xy[0, 0], xy[:, 1] - xy[0, 1]) <= 1e-9] = False
     return blocked
 
 
