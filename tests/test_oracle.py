@@ -149,3 +149,56 @@ def test_oracle_command_checks_a_suites_failures(tmp_path: Path, capsys: pytest.
     assert "no trial of policy 'uniform'" in capsys.readouterr().err
     assert main(["oracle", "--families", "turn", "--only", "0", "--seed", "1", "--speed", "-1"]) == 2
     assert "speed must be" in capsys.readouterr().err
+
+
+def test_the_predictive_grid_chair_on_a_turn_scene() -> None:
+    # Knowing only the present, the grid chair still gets round the corner; its track is a track: from
+    # the start to the goal, a cell (or a diagonal) a step, and its caused contacts are among its contacts.
+    from wheelchair_assist.experiments.oracle import predictive_oracle
+
+    spec = generate_scene("turn", 0, 1)
+    world = build_scene(spec)
+    r = predictive_oracle(world, trial_seed(1, "turn", 0, 0), 0.5)
+    assert r.arrival_s is not None and r.arrival_s <= r.timeout_s
+    straight = float(np.hypot(*(world.chair_goal[:2] - world.chair_start[:2])))
+    assert r.arrival_s >= (straight - world.goal_tolerance) / (math.sqrt(2.0) * 0.5) - 1e-9
+    tr = r.track
+    assert tr[0, 0] == 0.0 and np.allclose(tr[0, 1:], world.chair_start[:2])
+    assert tr[-1, 0] == pytest.approx(r.arrival_s)
+    assert np.hypot(*(tr[-1, 1:] - world.chair_goal[:2])) <= world.goal_tolerance + 1e-9
+    assert (np.hypot(*np.diff(tr[:, 1:], axis=0).T) <= math.sqrt(2.0) * r.cell + 1e-9).all()
+    assert 0 <= r.caused <= r.contacts
+    assert r.as_dict()["margin"] == 0.2 and len(r.as_dict()["track"]) == tr.shape[0]
+    for bad in ({"margin": -0.1}, {"horizon": 0.0}, {"window": 0.0}):
+        with pytest.raises(ValueError, match="margin"):
+            predictive_oracle(world, 0, 0.5, **bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="speed"):
+        predictive_oracle(world, 0, math.nan)
+
+
+def test_knowing_only_the_present_a_grid_chair_crosses_crowd_009(shared_data: Path) -> None:
+    # crowd-s1-009 timed out under every sharing policy. A grid chair that replans every step on the
+    # people's positions and velocities now (what the assistant knows), 0.2 m off them, crosses it at a
+    # user's 0.8 m/s in 17.3 s without touching anyone: the information was enough.
+    from wheelchair_assist.experiments.oracle import predictive_oracle
+
+    spec = generate_scene("crowd", 9, 1, data_dir=shared_data)
+    world = build_scene(spec, shared_data)
+    r = predictive_oracle(world, trial_seed(1, "crowd", 9, 0), 0.8)
+    assert r.exact
+    assert r.arrival_s == pytest.approx(17.3)
+    assert (r.contacts, r.caused) == (0, 0)
+
+
+def test_oracle_command_predictive(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "predictive.json"
+    plots = tmp_path / "plots"
+    args = ["oracle", "--families", "turn", "--only", "0", "--seed", "1", "--speed", "0.5", "--predictive"]
+    assert main([*args, "--margin", "0.1", "--json", str(out), "--plot", str(plots)]) == 0
+    text = capsys.readouterr().out
+    assert "| contacts (caused) |" in text and "| turn-s1-000 |  | 0.5 m/s | 0.1 m | 10 s |" in text
+    rows = json.loads(out.read_text())
+    assert len(rows) == 1 and rows[0]["margin"] == 0.1 and rows[0]["arrival_s"] is not None
+    assert (plots / "turn-s1-000.png").stat().st_size > 10_000
+    assert main([*args, "--margin", "-1"]) == 2
+    assert "margin" in capsys.readouterr().err

@@ -707,6 +707,13 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     p.add_argument("--seed", type=int, default=0, help="the suite's master seed (without --from)")
     p.add_argument("--speed", default="0.4,0.8", metavar="V,...",
                    help="the grid chair's speeds in m/s (default 0.4,0.8: the plans' pace and a user's)")  # fmt: skip
+    p.add_argument("--predictive", action="store_true",
+                   help="know only what the assistant knows: replan every step on people's positions and "
+                        "velocities now (constant velocity), contacts counted against their real motion")  # fmt: skip
+    p.add_argument("--margin", type=float, default=0.2,
+                   help="with --predictive: the room (m) kept round the predicted people (default 0.2)")  # fmt: skip
+    p.add_argument("--horizon", type=float, default=10.0,
+                   help="with --predictive: how far ahead (s) each search looks (default 10)")  # fmt: skip
     p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
     p.add_argument("--json", type=Path, default=None, metavar="OUT", help="also write the answers as JSON")
     p.add_argument("--plot", type=Path, default=None, metavar="DIR",
@@ -717,7 +724,7 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
 def _cmd_oracle(args: argparse.Namespace) -> int:
     import json
 
-    from .experiments.oracle import oracle, oracle_markdown
+    from .experiments.oracle import oracle, oracle_markdown, predictive_markdown, predictive_oracle
     from .experiments.suite import trial_seed
     from .sim.families import FAMILY_NAMES, build_scene, generate_scene
 
@@ -746,7 +753,11 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
             spec = generate_scene(family, index, seed, data_dir=args.data_dir, **kw)
             world = build_scene(spec, args.data_dir)
             for v in speeds:
-                rows.append((spec.name, note, oracle(world, trial_seed_, v)))
+                if args.predictive:
+                    got: Any = predictive_oracle(world, trial_seed_, v, margin=args.margin, horizon=args.horizon)
+                else:
+                    got = oracle(world, trial_seed_, v)
+                rows.append((spec.name, note, got))
                 print(f"{spec.name}: {v:g} m/s: {rows[-1][2].arrival_s}", file=sys.stderr, flush=True)
             if args.plot is not None:
                 from .experiments.oracle import trial_tracks
@@ -754,11 +765,17 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
 
                 first = rows[-len(speeds)][2]
                 xy, tracks = trial_tracks(world, args.policy, trial_seed_)
-                arrival = "no way" if first.arrival_s is None else f"a way in {first.arrival_s:.1f} s"
+                if args.predictive:
+                    way, legend = first.track, "the predictive grid chair"
+                    reached = "did not arrive" if first.arrival_s is None else f"arrived in {first.arrival_s:.1f} s"
+                    arrival = f"knowing only the present, {reached} ({first.contacts} contacts)\n"
+                else:
+                    way, legend = first.way, "a way with no contact"
+                    arrival = "no way" if first.arrival_s is None else f"a way in {first.arrival_s:.1f} s"
                 title = f"{spec.name} ({spec.user.impairment}): {arrival} at {first.speed:g} m/s; {args.policy} in grey"
                 plots.append(
-                    plot_oracle_way(world.walls.segments, world.chair_start, world.chair_goal, first.way, xy, tracks,
-                                    args.plot / f"{spec.name}.png", title, f"{args.policy}, its trial")
+                    plot_oracle_way(world.walls.segments, world.chair_start, world.chair_goal, way, xy, tracks,
+                                    args.plot / f"{spec.name}.png", title, f"{args.policy}, its trial", legend)
                 )  # fmt: skip
     except (OSError, KeyError, TypeError) as exc:
         print(f"wheelchair-assist: error: {exc!r}", file=sys.stderr)
@@ -768,7 +785,7 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
     if not rows:
         print("no scene to check (no failure of that policy)")
         return 0
-    print(oracle_markdown(rows), end="")
+    print((predictive_markdown if args.predictive else oracle_markdown)(rows), end="")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         lines = [json.dumps({**r.as_dict(), "trial": note}) for _, note, r in rows]  # one answer a line

@@ -29,6 +29,7 @@ from scipy.ndimage import binary_dilation
 
 from ..geometry import FloatArray, point_segment_distances
 from ..sim.episode import Episode
+from ..sim.people import ChairAgent
 from ..sim.world import World
 from .batch import run_trial
 
@@ -248,6 +249,168 @@ def oracle(world: World, seed: int, speed: float = 0.4, *, max_cell: float = 0.1
     )
 
 
+@dataclass(frozen=True, eq=False)
+class PredictiveResult:
+    """A receding-horizon grid chair that knows only what the assistant knows (:func:`predictive_oracle`):
+    its arrival (s; None: not within the timeout), its contacts with people (each start of an overlap)
+    and those of them it caused (moving toward the person at over 0.05 m/s, DESIGN 12), and its track
+    ``(K, 3)``: time (s), x, y (m)."""
+
+    scene: str
+    speed: float
+    cell: float
+    margin: float
+    horizon: float
+    arrival_s: float | None
+    contacts: int
+    caused: int
+    timeout_s: float
+    exact: bool
+    track: FloatArray
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "scene": self.scene,
+            "speed": self.speed,
+            "cell": self.cell,
+            "margin": self.margin,
+            "horizon": self.horizon,
+            "arrival_s": self.arrival_s,
+            "contacts": self.contacts,
+            "caused": self.caused,
+            "timeout_s": self.timeout_s,
+            "exact": self.exact,
+            "track": np.round(self.track, 3).tolist(),
+        }
+
+
+#: A contact is caused when the chair closes on the person faster than this (m/s; DESIGN 12's rule).
+_CAUSED_SPEED = 0.05
+
+
+def predictive_oracle(
+    world: World,
+    seed: int,
+    speed: float = 0.4,
+    *,
+    margin: float = 0.2,
+    horizon: float = 10.0,
+    window: float = 6.0,
+    max_cell: float = 0.1,
+) -> PredictiveResult:
+    """Could a planner that knows only what ours knows have got through? The grid chair of
+    :func:`oracle` (a disc at ``speed`` m/s, 8 directions, no turning or acceleration limits) replans
+    every grid step on a ``2 window`` m square round itself, with each person at their position now
+    moving on at their velocity now (the constant-velocity prediction the assistant plans on) and kept
+    ``margin`` m off the chair, over ``horizon`` s; it takes the first step of the way to the goal, or,
+    with none within the horizon, of the way to the reached cell nearest the goal (waiting when nothing
+    is reached). The people then move as they really do (people who react see the chair), and contacts
+    are counted against their real positions. Walls are known exactly."""
+    if not speed > 0.0 or not math.isfinite(speed):
+        raise ValueError(f"speed must be a finite number > 0 m/s, got {speed!r}")
+    if not (margin >= 0.0 and horizon > 0.0 and window > 0.0):
+        raise ValueError(f"margin ({margin}) must be >= 0, horizon ({horizon}) and window ({window}) > 0")
+    dt = world.dt
+    sub = max(1, math.floor(max_cell / (speed * dt) + 1e-9))
+    cell = speed * dt * sub
+    tau = sub * dt
+    ep = Episode(world, "none")
+    ep.reset(seed)
+    r_chair = ep.footprint.bounding_radius
+    r_person = world.social_force.person_radius
+    goal = np.asarray(world.chair_goal[:2], dtype=float)
+    pos = np.asarray(world.chair_start[:2], dtype=float).copy()
+    segs = np.asarray(world.walls.segments, dtype=float).reshape(-1, 4)
+    half = math.ceil(window / cell)
+    n = 2 * half + 1
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    offsets = cell * np.column_stack([ii.ravel() - half, jj.ravel() - half])
+    centre = (half, half)
+    mask = disc_mask(r_chair + r_person + margin, cell)
+    layers = max(1, math.floor(horizon / tau))
+    timeout = world.sim.timeout
+    t, steps, contacts, caused = 0.0, 0, 0, 0
+    touching: set[int] = set()
+    track = [(0.0, float(pos[0]), float(pos[1]))]
+    arrival: float | None = None
+    while t < timeout - 1e-9:
+        if math.hypot(*(goal - pos)) <= world.goal_tolerance:
+            arrival = t
+            break
+        snap = ep.people.snapshot()
+        here = snap.present.astype(bool)
+        xy_now, vel_now = snap.xy[here], snap.vel[here]
+        origin = pos - half * cell
+        cells_xy = pos + offsets
+        static = np.ones((n, n), dtype=bool)
+        if segs.shape[0]:
+            static = (point_segment_distances(cells_xy, segs).min(axis=1) > r_chair).reshape(n, n)
+        static[centre] = True  # the chair is where it is
+        to_goal = np.hypot(cells_xy[:, 0] - goal[0], cells_xy[:, 1] - goal[1]).reshape(n, n)
+        goal_cells = to_goal <= world.goal_tolerance
+        if not goal_cells.any():  # the goal beyond the window: its cells nearest the goal
+            goal_cells = to_goal <= to_goal.min() + cell
+
+        def frames(xy: FloatArray = xy_now, vel: FloatArray = vel_now, origin: FloatArray = origin,
+                   static: np.ndarray = static) -> Iterable[np.ndarray]:  # fmt: skip
+            for k in range(1, layers + 1):
+                yield static & ~stamp_discs((n, n), origin, cell, xy + k * tau * vel, mask)
+
+        history: list[np.ndarray] = []
+        got = reach(frames(), static, centre, goal_cells, layers, history)
+        step = np.zeros(2)
+        if got.strict is not None:
+            way = backtrack(history[: got.strict + 1], goal_cells)
+        else:
+            last = max((k for k, h in enumerate(history) if h.any()), default=0)
+            nearest = np.where(history[last], to_goal, np.inf)
+            end = np.zeros((n, n), dtype=bool)
+            end[np.unravel_index(int(np.argmin(nearest)), nearest.shape)] = True
+            way = backtrack(history[: last + 1], end)
+        if len(way) > 1:
+            step = cell * (np.asarray(way[1], dtype=float) - np.asarray(centre, dtype=float))
+        vel_chair = step / tau
+        for _ in range(sub):
+            ep.people.step(dt, ChairAgent(pos.copy(), vel_chair, r_chair))
+            pos = pos + vel_chair * dt
+        steps += 1
+        t = steps * tau
+        track.append((t, float(pos[0]), float(pos[1])))
+        snap = ep.people.snapshot()
+        ids = snap.ids[snap.present.astype(bool)]
+        rel = snap.xy[snap.present.astype(bool)] - pos
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        now = {int(i) for i in ids[dist < r_chair + r_person]}
+        for k in np.flatnonzero(dist < r_chair + r_person):
+            if int(ids[k]) in touching:
+                continue
+            contacts += 1
+            closing = float(vel_chair @ rel[k]) / max(float(dist[k]), 1e-9)
+            caused += closing > _CAUSED_SPEED
+        touching = now
+    return PredictiveResult(
+        scene=world.name, speed=speed, cell=cell, margin=margin, horizon=horizon, arrival_s=arrival,
+        contacts=contacts, caused=int(caused), timeout_s=timeout, exact=people_exact(world),
+        track=np.asarray(track, dtype=float),
+    )  # fmt: skip
+
+
+def predictive_markdown(rows: Sequence[tuple[str, str, PredictiveResult]]) -> str:
+    """A table of predictive-oracle answers, one row per ``(scene, note, result)``."""
+    lines = [
+        "| scene | trial | speed | margin | horizon | arrival | contacts (caused) | timeout | people |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for scene, note, r in rows:
+        people = "replayed" if r.exact else "they react"
+        arrival = "none" if r.arrival_s is None else f"{r.arrival_s:.1f} s"
+        lines.append(
+            f"| {scene} | {note} | {r.speed:g} m/s | {r.margin:g} m | {r.horizon:g} s | {arrival} | "
+            f"{r.contacts} ({r.caused}) | {r.timeout_s:.0f} s | {people} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def trial_tracks(world: World, policy: str, seed: int) -> tuple[FloatArray, list[FloatArray]]:
     """The chair's path ``(N, 2)`` in the trial of ``seed`` under ``policy``, and each person's track
     ``(T_k, 2)`` (m) while present, for drawing beside the oracle's way."""
@@ -283,12 +446,15 @@ def oracle_markdown(rows: Sequence[tuple[str, str, OracleResult]]) -> str:
 
 __all__ = [
     "OracleResult",
+    "PredictiveResult",
     "Reach",
     "backtrack",
     "disc_mask",
     "oracle",
     "oracle_markdown",
     "people_exact",
+    "predictive_markdown",
+    "predictive_oracle",
     "reach",
     "stamp_discs",
     "trial_tracks",

@@ -21,10 +21,11 @@ def plot_oracle_way(
     path: str | Path,
     title: str = "",
     label: str = "the trial",
+    way_label: str = "a way with no contact",
 ) -> Path:
     """One scene from above: the walls ``segments (S, 4)``, ``start`` and ``goal`` ``(2,)``, the
     people's tracks (each ``(T, 2)``, faint), a trial's ``trajectory (N, 2)`` (grey) and the oracle's
-    ``way (K, 3)`` (time, x, y; coloured by time), all in m."""
+    ``way (K, 3)`` (time, x, y; coloured by time, legend ``way_label``), all in m."""
     plt = pyplot()
     pts = [np.asarray(segments, dtype=float).reshape(-1, 2), np.asarray(start, dtype=float)[:2].reshape(1, 2),
            np.asarray(goal, dtype=float)[:2].reshape(1, 2)]  # fmt: skip
@@ -47,7 +48,7 @@ def plot_oracle_way(
         ax.plot(tr[-1, 0], tr[-1, 1], "x", color="0.2", ms=9, mew=2)
     if way is not None and len(way):
         w = np.asarray(way, dtype=float).reshape(-1, 3)
-        sc = ax.scatter(w[:, 1], w[:, 2], c=w[:, 0], cmap="viridis", s=6, zorder=3, label="a way with no contact")
+        sc = ax.scatter(w[:, 1], w[:, 2], c=w[:, 0], cmap="viridis", s=6, zorder=3, label=way_label)
         fig.colorbar(sc, ax=ax, label="time on the way [s]", orientation="horizontal" if wide else "vertical")
     ax.plot(*np.asarray(start, dtype=float)[:2], "ks", ms=6)
     ax.plot(*np.asarray(goal, dtype=float)[:2], "*", color="gold", mec="k", ms=14)
