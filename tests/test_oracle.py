@@ -202,3 +202,5 @@ def test_oracle_command_predictive(tmp_path: Path, capsys: pytest.CaptureFixture
     assert (plots / "turn-s1-000.png").stat().st_size > 10_000
     assert main([*args, "--margin", "-1"]) == 2
     assert "margin" in capsys.readouterr().err
+    assert main(["oracle", "--families", "turn", "--only", "0", "--seed", "1", "--horizon", "5"]) == 2
+    assert "add --predictive" in capsys.readouterr().err

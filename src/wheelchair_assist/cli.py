@@ -710,9 +710,9 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     p.add_argument("--predictive", action="store_true",
                    help="know only what the assistant knows: replan every step on people's positions and "
                         "velocities now (constant velocity), contacts counted against their real motion")  # fmt: skip
-    p.add_argument("--margin", type=float, default=0.2,
+    p.add_argument("--margin", type=float, default=None,
                    help="with --predictive: the room (m) kept round the predicted people (default 0.2)")  # fmt: skip
-    p.add_argument("--horizon", type=float, default=10.0,
+    p.add_argument("--horizon", type=float, default=None,
                    help="with --predictive: how far ahead (s) each search looks (default 10)")  # fmt: skip
     p.add_argument("--data-dir", type=Path, default=None, metavar="DIR", help="where replayed trajectory files are")
     p.add_argument("--json", type=Path, default=None, metavar="OUT", help="also write the answers as JSON")
@@ -730,6 +730,10 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
 
     try:
         speeds = tuple(float(v) for v in _csv(args.speed))
+        if not args.predictive and (args.margin is not None or args.horizon is not None):
+            raise ValueError("--margin and --horizon are the predictive grid chair's: add --predictive")
+        margin = 0.2 if args.margin is None else args.margin
+        horizon = 10.0 if args.horizon is None else args.horizon
         if args.from_suite is not None:
             doc = json.loads(Path(args.from_suite).read_text(encoding="utf-8"))
             seed = int(doc["suite"]["seed"])
@@ -754,7 +758,7 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
             world = build_scene(spec, args.data_dir)
             for v in speeds:
                 if args.predictive:
-                    got: Any = predictive_oracle(world, trial_seed_, v, margin=args.margin, horizon=args.horizon)
+                    got: Any = predictive_oracle(world, trial_seed_, v, margin=margin, horizon=horizon)
                 else:
                     got = oracle(world, trial_seed_, v)
                 rows.append((spec.name, note, got))
