@@ -772,7 +772,7 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
                 if args.predictive:
                     way, legend = first.track, "the predictive grid chair"
                     reached = "did not arrive" if first.arrival_s is None else f"arrived in {first.arrival_s:.1f} s"
-                    arrival = f"knowing only the present, {reached} ({first.contacts} contacts)\n"
+                    arrival = f"knowing only the present,\n{reached} ({first.contacts} contacts)"
                 else:
                     way, legend = first.way, "a way with no contact"
                     arrival = "no way" if first.arrival_s is None else f"a way in {first.arrival_s:.1f} s"
