@@ -16,6 +16,7 @@ from wheelchair_assist.cli import main
 from wheelchair_assist.experiments.oracle import disc_mask, oracle, people_exact, reach, stamp_discs
 from wheelchair_assist.experiments.suite import trial_seed
 from wheelchair_assist.sim.families import build_scene, generate_scene
+from wheelchair_assist.sim.world import World
 
 
 @given(st.floats(0.05, 2.0), st.floats(0.02, 0.3))
@@ -115,12 +116,15 @@ def test_backtrack_finds_a_way_through_the_opening() -> None:
     assert (10, 4) in cells and not any(barrier[c] for c in cells)
 
 
+def _crowd_009(data: Path) -> World:
+    """crowd-s1-009: it timed out under every sharing policy in the 40-scene run."""
+    return build_scene(generate_scene("crowd", 9, 1, data_dir=data), data)
+
+
 def test_the_crowds_timeouts_had_a_way_through(shared_data: Path) -> None:
-    # crowd-s1-009 timed out under every sharing policy in the 40-scene run; its replayed people do not
-    # react, so the oracle's answer is exact: at the plans' 0.4 m/s there is a way with no contact.
-    spec = generate_scene("crowd", 9, 1, data_dir=shared_data)
-    world = build_scene(spec, shared_data)
-    r = oracle(world, trial_seed(1, "crowd", 9, 0), 0.4)
+    # crowd-s1-009's replayed people do not react, so the oracle's answer is exact: at the plans'
+    # 0.4 m/s there is a way with no contact.
+    r = oracle(_crowd_009(shared_data), trial_seed(1, "crowd", 9, 0), 0.4)
     assert r.exact
     assert r.arrival_s == pytest.approx(30.5)
 
@@ -177,14 +181,12 @@ def test_the_predictive_grid_chair_on_a_turn_scene() -> None:
 
 
 def test_knowing_only_the_present_a_grid_chair_crosses_crowd_009(shared_data: Path) -> None:
-    # crowd-s1-009 timed out under every sharing policy. A grid chair that replans every step on the
-    # people's positions and velocities now (what the assistant knows), 0.2 m off them, crosses it at a
-    # user's 0.8 m/s in 17.3 s without touching anyone: the information was enough.
+    # A grid chair that replans every step on the people's positions and velocities now (what the
+    # assistant knows), 0.2 m off them, crosses crowd-s1-009 at a user's 0.8 m/s in 17.3 s without
+    # touching anyone: the information was enough.
     from wheelchair_assist.experiments.oracle import predictive_oracle
 
-    spec = generate_scene("crowd", 9, 1, data_dir=shared_data)
-    world = build_scene(spec, shared_data)
-    r = predictive_oracle(world, trial_seed(1, "crowd", 9, 0), 0.8)
+    r = predictive_oracle(_crowd_009(shared_data), trial_seed(1, "crowd", 9, 0), 0.8)
     assert r.exact
     assert r.arrival_s == pytest.approx(17.3)
     assert (r.contacts, r.caused) == (0, 0)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -157,17 +157,24 @@ class OracleResult:
     way: FloatArray | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        return {
-            "scene": self.scene,
-            "speed": self.speed,
-            "cell": self.cell,
-            "arrival_s": self.arrival_s,
-            "arrival_waiting_s": self.arrival_waiting_s,
-            "timeout_s": self.timeout_s,
-            "straight_line_m": self.straight_line_m,
-            "exact": self.exact,
-            "way": None if self.way is None else np.round(self.way, 3).tolist(),
-        }
+        return _as_dict(self, "way")
+
+
+def _as_dict(result: Any, array: str) -> dict[str, Any]:
+    """A result's fields in order, its ``array`` field (time, x, y rows) rounded to the mm as a list."""
+    row = {f.name: getattr(result, f.name) for f in fields(result)}
+    value = row[array]
+    row[array] = None if value is None else np.round(value, 3).tolist()
+    return row
+
+
+def _grid_step(world: World, speed: float, max_cell: float) -> tuple[int, float]:
+    """The grid chair's step: how many of the world's steps it takes to cross a cell at ``speed`` m/s,
+    and that cell (m), at most ``max_cell``."""
+    if not speed > 0.0 or not math.isfinite(speed):
+        raise ValueError(f"speed must be a finite number > 0 m/s, got {speed!r}")
+    sub = max(1, math.floor(max_cell / (speed * world.dt) + 1e-9))
+    return sub, speed * world.dt * sub
 
 
 def people_exact(world: World) -> bool:
@@ -183,11 +190,8 @@ def oracle(world: World, seed: int, speed: float = 0.4, *, max_cell: float = 0.1
     ``max_cell`` m; the grid covers the start and the goal with ``margin`` m round them, inside the walls'
     extent.
     """
-    if not speed > 0.0 or not math.isfinite(speed):
-        raise ValueError(f"speed must be a finite number > 0 m/s, got {speed!r}")
+    sub, cell = _grid_step(world, speed, max_cell)
     dt = world.dt
-    sub = max(1, math.floor(max_cell / (speed * dt) + 1e-9))
-    cell = speed * dt * sub
     ep = Episode(world, "none")
     ep.reset(seed)
     r_chair = ep.footprint.bounding_radius
@@ -269,19 +273,7 @@ class PredictiveResult:
     track: FloatArray
 
     def as_dict(self) -> dict[str, Any]:
-        return {
-            "scene": self.scene,
-            "speed": self.speed,
-            "cell": self.cell,
-            "margin": self.margin,
-            "horizon": self.horizon,
-            "arrival_s": self.arrival_s,
-            "contacts": self.contacts,
-            "caused": self.caused,
-            "timeout_s": self.timeout_s,
-            "exact": self.exact,
-            "track": np.round(self.track, 3).tolist(),
-        }
+        return _as_dict(self, "track")
 
 
 #: A contact is caused when the chair closes on the person faster than this (m/s; DESIGN 12's rule).
@@ -306,13 +298,10 @@ def predictive_oracle(
     with none within the horizon, of the way to the reached cell nearest the goal (waiting when nothing
     is reached). The people then move as they really do (people who react see the chair), and contacts
     are counted against their real positions. Walls are known exactly."""
-    if not speed > 0.0 or not math.isfinite(speed):
-        raise ValueError(f"speed must be a finite number > 0 m/s, got {speed!r}")
+    sub, cell = _grid_step(world, speed, max_cell)
     if not (margin >= 0.0 and horizon > 0.0 and window > 0.0):
         raise ValueError(f"margin ({margin}) must be >= 0, horizon ({horizon}) and window ({window}) > 0")
     dt = world.dt
-    sub = max(1, math.floor(max_cell / (speed * dt) + 1e-9))
-    cell = speed * dt * sub
     tau = sub * dt
     ep = Episode(world, "none")
     ep.reset(seed)
@@ -326,6 +315,8 @@ def predictive_oracle(
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     offsets = cell * np.column_stack([ii.ravel() - half, jj.ravel() - half])
     centre = (half, half)
+    # Walls farther than the window's corner plus the chair's radius leave every cell free: not measured.
+    reach_walls = math.sqrt(2.0) * half * cell + r_chair + cell
     mask = disc_mask(r_chair + r_person + margin, cell)
     layers = max(1, math.floor(horizon / tau))
     timeout = world.sim.timeout
@@ -339,25 +330,20 @@ def predictive_oracle(
             break
         snap = ep.people.snapshot()
         here = snap.present.astype(bool)
-        xy_now, vel_now = snap.xy[here], snap.vel[here]
         origin = pos - half * cell
         cells_xy = pos + offsets
         static = np.ones((n, n), dtype=bool)
-        if segs.shape[0]:
-            static = (point_segment_distances(cells_xy, segs).min(axis=1) > r_chair).reshape(n, n)
+        near = segs[point_segment_distances(pos[None, :], segs)[0] <= reach_walls] if segs.shape[0] else segs
+        if near.shape[0]:
+            static = (point_segment_distances(cells_xy, near).min(axis=1) > r_chair).reshape(n, n)
         static[centre] = True  # the chair is where it is
         to_goal = np.hypot(cells_xy[:, 0] - goal[0], cells_xy[:, 1] - goal[1]).reshape(n, n)
         goal_cells = to_goal <= world.goal_tolerance
         if not goal_cells.any():  # the goal beyond the window: its cells nearest the goal
             goal_cells = to_goal <= to_goal.min() + cell
-
-        def frames(xy: FloatArray = xy_now, vel: FloatArray = vel_now, origin: FloatArray = origin,
-                   static: np.ndarray = static) -> Iterable[np.ndarray]:  # fmt: skip
-            for k in range(1, layers + 1):
-                yield static & ~stamp_discs((n, n), origin, cell, xy + k * tau * vel, mask)
-
         history: list[np.ndarray] = []
-        got = reach(frames(), static, centre, goal_cells, layers, history)
+        frames = _predicted_frames(static, origin, cell, snap.xy[here], snap.vel[here], tau, layers, mask)
+        got = reach(frames, static, centre, goal_cells, layers, history)
         step = np.zeros(2)
         if got.strict is not None:
             way = backtrack(history[: got.strict + 1], goal_cells)
@@ -377,8 +363,9 @@ def predictive_oracle(
         t = steps * tau
         track.append((t, float(pos[0]), float(pos[1])))
         snap = ep.people.snapshot()
-        ids = snap.ids[snap.present.astype(bool)]
-        rel = snap.xy[snap.present.astype(bool)] - pos
+        here = snap.present.astype(bool)
+        ids = snap.ids[here]
+        rel = snap.xy[here] - pos
         dist = np.hypot(rel[:, 0], rel[:, 1])
         now = {int(i) for i in ids[dist < r_chair + r_person]}
         for k in np.flatnonzero(dist < r_chair + r_person):
@@ -393,6 +380,22 @@ def predictive_oracle(
         contacts=contacts, caused=int(caused), timeout_s=timeout, exact=people_exact(world),
         track=np.asarray(track, dtype=float),
     )  # fmt: skip
+
+
+def _predicted_frames(
+    static: np.ndarray,
+    origin: FloatArray,
+    cell: float,
+    xy: FloatArray,
+    vel: FloatArray,
+    tau: float,
+    layers: int,
+    mask: np.ndarray,
+) -> Iterable[np.ndarray]:
+    """The cells free at steps 1..``layers`` of ``tau`` s: off the walls (``static``) and off each person's
+    ``mask`` at their position ``xy (P, 2)`` moved on at their velocity ``vel (P, 2)``."""
+    for k in range(1, layers + 1):
+        yield static & ~stamp_discs((static.shape[0], static.shape[1]), origin, cell, xy + k * tau * vel, mask)
 
 
 def predictive_markdown(rows: Sequence[tuple[str, str, PredictiveResult]]) -> str:
