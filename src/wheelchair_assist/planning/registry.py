@@ -8,6 +8,7 @@ from collections.abc import Callable
 from ..config import AssistantConfig
 from .base import Planner
 from .direct import DirectPlanner
+from .lattice import FallbackPlanner, SpaceTimeLattice
 from .riskrrt import RiskRRT
 
 PlannerFactory = Callable[[AssistantConfig], Planner]
@@ -15,6 +16,10 @@ PlannerFactory = Callable[[AssistantConfig], Planner]
 _FACTORIES: dict[str, PlannerFactory] = {
     "direct": lambda cfg: DirectPlanner(cfg.chair, dt=cfg.planner.dt, tolerance=cfg.planner.goal_tolerance),
     "riskrrt": lambda cfg: RiskRRT(cfg.planner, cfg.chair, cfg.social),
+    "lattice": lambda cfg: SpaceTimeLattice(None, cfg.planner, cfg.chair, cfg.social),
+    "riskrrt+lattice": lambda cfg: FallbackPlanner(
+        RiskRRT(cfg.planner, cfg.chair, cfg.social), SpaceTimeLattice(None, cfg.planner, cfg.chair, cfg.social)
+    ),
 }
 
 
