@@ -5,6 +5,7 @@ no way, and the fallback planner hands over only when the primary has no path an
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,9 +13,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wheelchair_assist.config import AssistantConfig, ChairConfig, PlannerConfig
+from wheelchair_assist.experiments.batch import run_trial
+from wheelchair_assist.experiments.suite import SuiteOptions, suite_jobs, suite_scenes
 from wheelchair_assist.geometry import TimedPath, integrate_arc
 from wheelchair_assist.planning import PlanRequest, PlanResult, PlanStatus, Scene, make_planner
 from wheelchair_assist.planning.lattice import FallbackPlanner, LatticeConfig, SpaceTimeLattice, primitives
+from wheelchair_assist.sim.loader import world_from_spec
 from wheelchair_assist.social import Person, SocialScene
 
 CHAIR = ChairConfig()
@@ -175,3 +179,17 @@ def test_the_planners_are_in_the_table() -> None:
     assert isinstance(make_planner("lattice", cfg), SpaceTimeLattice)
     both = make_planner("riskrrt+lattice", cfg)
     assert isinstance(both, FallbackPlanner) and isinstance(both.fallback, SpaceTimeLattice)
+
+
+def test_held_in_a_corner_the_fallback_finds_the_way_out() -> None:
+    """turn-s1-004 (a reduced-range user): with RiskRRT alone the plan and the user's turn on the spot
+    cancel for 8 s standing pushed (README, "Freezes"); with the lattice answering while the chair is
+    held it arrives in 32.7 s, standing pushed 1.4 s, with no collision (docs/decisions.md)."""
+    opts = SuiteOptions(families=("turn",), scenes=40, seed=1, policies=("proposed",), unimpaired=False, only=(4,))
+    job = suite_jobs(opts, suite_scenes(opts), "riskrrt+lattice")[0][0]
+    world = world_from_spec(job.spec, Path(job.source), job.data_dir)
+    out = run_trial(world, job.policy, job.planner, job.user, 0, job.seed)
+    assert out.outcome == "success"
+    assert out.metrics["collisions"] == 0
+    assert out.metrics["time_standing_pushed"] < 5.0
+    assert out.metrics["duration"] == pytest.approx(32.7, abs=0.05)
