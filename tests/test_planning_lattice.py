@@ -193,3 +193,15 @@ def test_held_in_a_corner_the_fallback_finds_the_way_out() -> None:
     assert out.metrics["collisions"] == 0
     assert out.metrics["time_standing_pushed"] < 5.0
     assert out.metrics["duration"] == pytest.approx(32.7, abs=0.05)
+
+
+def test_lattice_settings_load_from_yaml_and_unknown_keys_are_refused(tmp_path: Path) -> None:
+    from wheelchair_assist.config import ConfigError, load_config
+
+    good = tmp_path / "lattice.yaml"
+    good.write_text("margin: 0.2\nlayers: 6\n")
+    assert load_config(good, LatticeConfig) == LatticeConfig(margin=0.2, layers=6)
+    bad = tmp_path / "typo.yaml"
+    bad.write_text("beem: 3\n")
+    with pytest.raises(ConfigError, match="did you mean 'beam'"):
+        load_config(bad, LatticeConfig)

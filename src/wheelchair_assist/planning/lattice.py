@@ -17,8 +17,14 @@ within the chair's accelerations, in ``substeps``), kept where
 with a cost of the time taken plus ``w_social`` times the social risk of the states passed (personal
 and interaction spaces as RiskRRT's social risk, so spaces are skirted when they can be). States are
 merged by cell, heading and speed, and the ``beam`` cheapest by cost plus the straight time to the goal
-are kept per layer. The path is the branch to the state with the least cost plus time to the goal still
-to go, when that is less than the chair's own from where it is; else there is no path.
+are kept per layer. The path is the branch to the deepest layer's state with the least cost plus
+straight time to the goal among those ending at least ``_PROGRESS`` m nearer the goal than the chair is
+(the first state at the goal ends the search); when no state of the deepest layer does, there is no
+path (every way that lasts the horizon ends no nearer). A dead end does not win by having run fastest.
+
+:class:`FallbackPlanner` (planner ``riskrrt+lattice``) asks the lattice only when RiskRRT has no path
+and the chair is (nearly) stopped. Neither is the default: docs/decisions.md ("A planner for the real
+chair's motions") has what they do over the scene families.
 """
 
 from __future__ import annotations
@@ -40,7 +46,12 @@ _PROGRESS = 0.05
 
 @dataclass(frozen=True)
 class LatticeConfig:
-    """The lattice's search (times in s, distances in m, speeds in m/s)."""
+    """The lattice's search (times in s, distances in m, speeds in m/s): ``layers`` of ``step`` s, each in
+    ``substeps``; at most ``beam`` states a layer; ``n_v`` target speeds (and 0) and ``n_omega`` turn rates;
+    states merged by ``cell`` and ``headings``; the people's ``margin`` growing by ``margin_rate`` per second
+    ahead up to ``margin_max``; the static risk at most ``static_max``; ``w_social`` seconds of cost per
+    second at social risk 1; ``rotation_weight`` seconds per radian of heading to turn toward the goal.
+    Loadable from YAML with :func:`~wheelchair_assist.config.load_config`."""
 
     step: float = 1.0
     substeps: int = 4
@@ -149,6 +160,8 @@ class SpaceTimeLattice:
         return None
 
     def _targets(self, min_speed: float) -> FloatArray:
+        """The target controls ``(P, 2)``: ``n_v`` speeds from the kept speed (or ``v_min``) to the planner's
+        top speed, and 0 when allowed, each with ``n_omega`` turn rates over +-``omega_max``."""
         pc, ch, c = self.planner, self.chair, self.cfg
         v_high = min(ch.v_max, pc.v_max)
         v_low = max(pc.v_min, min(min_speed, v_high))
