@@ -206,3 +206,34 @@ def test_oracle_command_predictive(tmp_path: Path, capsys: pytest.CaptureFixture
     assert "margin" in capsys.readouterr().err
     assert main(["oracle", "--families", "turn", "--only", "0", "--seed", "1", "--horizon", "5"]) == 2
     assert "add --predictive" in capsys.readouterr().err
+
+
+def test_the_predictive_chair_with_the_real_chairs_motions_on_a_turn_scene() -> None:
+    # The kinematic predictive chair (the space-time lattice, the chair's limits, no guard) gets round the
+    # corner too; its track never moves faster than its top speed allows, and it ends at the goal.
+    from wheelchair_assist.experiments.oracle import kinematic_oracle
+
+    world = build_scene(generate_scene("turn", 0, 1))
+    r = kinematic_oracle(world, trial_seed(1, "turn", 0, 0), 0.5)
+    assert r.arrival_s is not None and r.arrival_s <= r.timeout_s
+    straight = float(np.hypot(*(world.chair_goal[:2] - world.chair_start[:2])))
+    assert r.arrival_s >= (straight - world.goal_tolerance) / 0.5 - 1e-9
+    tr = r.track
+    assert tr[0, 0] == 0.0 and np.allclose(tr[0, 1:], world.chair_start[:2])
+    assert tr[-1, 0] == pytest.approx(r.arrival_s)
+    assert np.hypot(*(tr[-1, 1:] - world.chair_goal[:2])) <= world.goal_tolerance + 1e-9
+    assert (np.hypot(*np.diff(tr[:, 1:], axis=0).T) <= 0.5 * world.dt + 1e-9).all()
+    assert 0 <= r.caused <= r.contacts and r.cell == 0.0
+    for bad in ({"speed": 0.0}, {"replan": 0.0}):
+        with pytest.raises(ValueError, match="must be > 0"):
+            kinematic_oracle(world, 0, **bad)  # type: ignore[arg-type]
+
+
+def test_oracle_command_kinematic(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["oracle", "--families", "turn", "--only", "0", "--seed", "1", "--speed", "0.5"]
+    assert main([*args, "--predictive", "--kinematic"]) == 0
+    assert "| turn-s1-000 |  | 0.5 m/s | 0.1 m | 8 s |" in capsys.readouterr().out
+    assert main([*args, "--kinematic"]) == 2
+    assert "add --predictive" in capsys.readouterr().err
+    assert main([*args, "--predictive", "--kinematic", "--margin", "0.2"]) == 2
+    assert "the lattice's" in capsys.readouterr().err

@@ -710,6 +710,9 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     p.add_argument("--predictive", action="store_true",
                    help="know only what the assistant knows: replan every step on people's positions and "
                         "velocities now (constant velocity), contacts counted against their real motion")  # fmt: skip
+    p.add_argument("--kinematic", action="store_true",
+                   help="with --predictive: the real chair's motions (speed, turn and acceleration limits), "
+                        "planned by the space-time lattice every 0.5 s, no guard; not the grid chair")  # fmt: skip
     p.add_argument("--margin", type=float, default=None,
                    help="with --predictive: the room (m) kept round the predicted people (default 0.2)")  # fmt: skip
     p.add_argument("--horizon", type=float, default=None,
@@ -724,14 +727,22 @@ def _add_suite_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
 def _cmd_oracle(args: argparse.Namespace) -> int:
     import json
 
-    from .experiments.oracle import oracle, oracle_markdown, predictive_markdown, predictive_oracle
+    from .experiments.oracle import (
+        kinematic_oracle,
+        oracle,
+        oracle_markdown,
+        predictive_markdown,
+        predictive_oracle,
+    )
     from .experiments.suite import trial_seed
     from .sim.families import FAMILY_NAMES, build_scene, generate_scene
 
     try:
         speeds = tuple(float(v) for v in _csv(args.speed))
-        if not args.predictive and (args.margin is not None or args.horizon is not None):
-            raise ValueError("--margin and --horizon are the predictive grid chair's: add --predictive")
+        if not args.predictive and (args.margin is not None or args.horizon is not None or args.kinematic):
+            raise ValueError("--margin, --horizon and --kinematic are the predictive chair's: add --predictive")
+        if args.kinematic and (args.margin is not None or args.horizon is not None):
+            raise ValueError("--margin and --horizon are the grid chair's; --kinematic plans with the lattice's")
         margin = 0.2 if args.margin is None else args.margin
         horizon = 10.0 if args.horizon is None else args.horizon
         if args.from_suite is not None:
@@ -757,8 +768,10 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
             spec = generate_scene(family, index, seed, data_dir=args.data_dir, **kw)
             world = build_scene(spec, args.data_dir)
             for v in speeds:
-                if args.predictive:
-                    got: Any = predictive_oracle(world, trial_seed_, v, margin=margin, horizon=horizon)
+                if args.kinematic:
+                    got: Any = kinematic_oracle(world, trial_seed_, v)
+                elif args.predictive:
+                    got = predictive_oracle(world, trial_seed_, v, margin=margin, horizon=horizon)
                 else:
                     got = oracle(world, trial_seed_, v)
                 rows.append((spec.name, note, got))
@@ -770,7 +783,8 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
                 first = rows[-len(speeds)][2]
                 xy, tracks = trial_tracks(world, args.policy, trial_seed_)
                 if args.predictive:
-                    way, legend = first.track, "the predictive grid chair"
+                    way = first.track
+                    legend = "the predictive chair, real motions" if args.kinematic else "the predictive grid chair"
                     reached = "did not arrive" if first.arrival_s is None else f"arrived in {first.arrival_s:.1f} s"
                     arrival = f"knowing only the present,\n{reached} ({first.contacts} contacts)"
                 else:

@@ -19,6 +19,7 @@ The kernels (:func:`disc_mask`, :func:`stamp_discs`, :func:`reach`) work on bool
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields
@@ -27,10 +28,14 @@ from typing import Any
 import numpy as np
 from scipy.ndimage import binary_dilation
 
-from ..geometry import FloatArray, point_segment_distances
+from ..geometry import FloatArray, integrate_arc, point_segment_distances
+from ..planning import PlanRequest
+from ..planning import Scene as PlanScene
+from ..planning.lattice import LatticeConfig, SpaceTimeLattice
 from ..sim.episode import Episode
 from ..sim.people import ChairAgent
 from ..sim.world import World
+from ..social import Person, SocialScene
 from .batch import run_trial
 
 #: The 8-neighbourhood and the cell itself: one step of the grid chair.
@@ -379,6 +384,93 @@ def predictive_oracle(
         scene=world.name, speed=speed, cell=cell, margin=margin, horizon=horizon, arrival_s=arrival,
         contacts=contacts, caused=int(caused), timeout_s=timeout, exact=people_exact(world),
         track=np.asarray(track, dtype=float),
+    )  # fmt: skip
+
+
+def kinematic_oracle(
+    world: World,
+    seed: int,
+    speed: float = 0.4,
+    *,
+    replan: float = 0.5,
+    lattice: LatticeConfig | None = None,
+) -> PredictiveResult:
+    """The predictive chair with the real chair's motions: what :func:`predictive_oracle` asks, answered
+    by a unicycle under the chair's speed, turn-rate and acceleration limits that plans with the
+    space-time lattice (:class:`~wheelchair_assist.planning.lattice.SpaceTimeLattice`, top speed
+    ``speed`` m/s) toward the scene's goal every ``replan`` s, knowing each person's position and
+    velocity then, and follows the plan's controls exactly until the next; with no plan it brakes to a
+    stop. No guard, no user: only the planner's own margins keep it off people. People move as they
+    really do (reactive ones see the chair); contacts and caused contacts are counted as in
+    :func:`predictive_oracle`. Its ``cell`` is 0 and ``margin`` and ``horizon`` the lattice's."""
+    if not (speed > 0.0 and replan > 0.0):
+        raise ValueError(f"speed ({speed}) and replan ({replan}) must be > 0")
+    lc = lattice if lattice is not None else LatticeConfig()
+    dt = world.dt
+    sub = max(1, round(replan / dt))
+    ep = Episode(world, "none")
+    ep.reset(seed)
+    chair = ep.assistant.config.chair
+    planner_cfg = dataclasses.replace(ep.assistant.config.planner, v_max=speed)
+    planner = SpaceTimeLattice(lc, planner_cfg, chair, ep.assistant.config.social)
+    r_chair = ep.footprint.bounding_radius
+    r_person = world.social_force.person_radius
+    goal = np.asarray(world.chair_goal, dtype=float)
+    pose = np.asarray(world.chair_start, dtype=float).copy()
+    segs = np.asarray(world.walls.segments, dtype=float).reshape(-1, 4)
+    v, w = 0.0, 0.0
+    timeout = world.sim.timeout
+    t, contacts, caused = 0.0, 0, 0
+    touching: set[int] = set()
+    track = [(0.0, float(pose[0]), float(pose[1]))]
+    arrival: float | None = None
+    k = 0
+    while t < timeout - 1e-9:
+        if math.hypot(*(goal[:2] - pose[:2])) <= world.goal_tolerance:
+            arrival = t
+            break
+        snap = ep.people.snapshot()
+        here = np.flatnonzero(snap.present.astype(bool))
+        people = tuple(
+            Person(float(snap.xy[i, 0]), float(snap.xy[i, 1]), math.atan2(snap.vel[i, 1], snap.vel[i, 0]),
+                   float(snap.vel[i, 0]), float(snap.vel[i, 1]), int(snap.ids[i]))
+            for i in here
+        )  # fmt: skip
+        scene = PlanScene(segments=segs, social=SocialScene(people), stamp=t)
+        result = planner.plan(PlanRequest(t, pose.copy(), (v, w), goal, scene))
+        path = result.path
+        for _ in range(sub):
+            if path is not None:
+                _, v, w = path.reference(t)
+            else:  # no plan: brake to a stop
+                v = math.copysign(max(0.0, abs(v) - chair.a_brake * dt), v)
+                w = math.copysign(max(0.0, abs(w) - chair.alpha_brake * dt), w)
+            heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
+            ep.people.step(dt, ChairAgent(pose[:2].copy(), v * heading, r_chair))
+            pose = np.asarray(integrate_arc(pose, v, w, dt), dtype=float)
+            k += 1
+            t = k * dt
+            track.append((t, float(pose[0]), float(pose[1])))
+            snap = ep.people.snapshot()
+            present = snap.present.astype(bool)
+            ids = snap.ids[present]
+            rel = snap.xy[present] - pose[:2]
+            dist = np.hypot(rel[:, 0], rel[:, 1])
+            inside = np.flatnonzero(dist < r_chair + r_person)
+            for j in inside:
+                if int(ids[j]) in touching:
+                    continue
+                contacts += 1
+                ahead = math.cos(pose[2]) * rel[j, 0] + math.sin(pose[2]) * rel[j, 1]
+                closing = v * float(ahead) / max(float(dist[j]), 1e-9)
+                caused += closing > _CAUSED_SPEED
+            touching = {int(i) for i in ids[inside]}
+            if math.hypot(*(goal[:2] - pose[:2])) <= world.goal_tolerance or t >= timeout - 1e-9:
+                break
+    return PredictiveResult(
+        scene=world.name, speed=speed, cell=0.0, margin=lc.margin, horizon=lc.layers * lc.step,
+        arrival_s=arrival, contacts=contacts, caused=int(caused), timeout_s=timeout,
+        exact=people_exact(world), track=np.asarray(track, dtype=float),
     )  # fmt: skip
 
 
