@@ -111,10 +111,12 @@ def test_ros_sim_says_when_no_node_answers(tmp_path: Path) -> None:
     assert "no node publishes" in err and "use_sim_time" in err
 
 
-@pytest.mark.parametrize("drift", [None, 0])
-def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path, drift: int | None) -> None:
+@pytest.mark.parametrize(("drift", "busy"), [(None, False), (0, False), (0, True)])
+def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path, drift: int | None, busy: bool) -> None:
     """The node localised by scan-to-map ICP in the scenario's map; ``drift``: the simulated odometry
-    drifts from the true pose (``ros-sim --odom-drift``, eval localization's model), as a real chair's."""
+    drifts from the true pose (``ros-sim --odom-drift``, eval localization's model), as a real chair's;
+    ``busy``: every core kept busy by a load generator (the corrected pose carries its scan's stamp: stamped
+    when published, a busy machine's late publication read as 0.15-0.17 m of error against 0.04 m)."""
     import threading
 
     import rclpy
@@ -155,7 +157,8 @@ def test_ros_sim_with_the_node_localised_in_the_scenarios_map(tmp_path: Path, dr
     try:
         sim_args = ["ros-sim", "corridor_group", "--rate", "2", "--timeout", "20" if drift is None else "30"]
         sim_args += ["--json", str(report), *([] if drift is None else ["--odom-drift", str(drift)]), *ros_args]
-        _run_sim(sim_args)
+        with busy_cores() if busy else contextlib.nullcontext():
+            _run_sim(sim_args)
     finally:
         code, _, node_err = _stop(node)
         stop.set()

@@ -1121,7 +1121,15 @@ class AssistNode:
         tf.transform.rotation.z, tf.transform.rotation.w = math.sin(c[2] / 2.0), math.cos(c[2] / 2.0)
         self.map_odom_pub.publish(tf)
         msg = PoseWithCovarianceStamped()
-        msg.header.stamp = stamp
+        # The pose is the chair's at the scan it was matched from, so it carries that scan's stamp, not the
+        # time of publication: the slow loop may publish it a cycle or more later (a busy machine), and
+        # stamped "now" it read as the pose of a chair that has moved on since (map -> odom, an offset that
+        # holds until the next match, keeps the time it is published at).
+        if math.isfinite(loc.stamp) and loc.stamp > 0.0:
+            sec, nsec = seconds_to_stamp(loc.stamp)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+        else:
+            msg.header.stamp = stamp
         msg.header.frame_id = node_config.map_frame
         p = loc.pose
         msg.pose.pose.position.x, msg.pose.pose.position.y = float(p[0]), float(p[1])
