@@ -367,24 +367,35 @@ def predictive_oracle(
         steps += 1
         t = steps * tau
         track.append((t, float(pos[0]), float(pos[1])))
-        snap = ep.people.snapshot()
-        here = snap.present.astype(bool)
-        ids = snap.ids[here]
-        rel = snap.xy[here] - pos
-        dist = np.hypot(rel[:, 0], rel[:, 1])
-        now = {int(i) for i in ids[dist < r_chair + r_person]}
-        for k in np.flatnonzero(dist < r_chair + r_person):
-            if int(ids[k]) in touching:
-                continue
-            contacts += 1
-            closing = float(vel_chair @ rel[k]) / max(float(dist[k]), 1e-9)
-            caused += closing > _CAUSED_SPEED
-        touching = now
+        new, new_caused, touching = _contacts(ep, pos, vel_chair, r_chair + r_person, touching)
+        contacts, caused = contacts + new, caused + new_caused
     return PredictiveResult(
         scene=world.name, speed=speed, cell=cell, margin=margin, horizon=horizon, arrival_s=arrival,
         contacts=contacts, caused=int(caused), timeout_s=timeout, exact=people_exact(world),
         track=np.asarray(track, dtype=float),
     )  # fmt: skip
+
+
+def _contacts(
+    ep: Episode, pos: FloatArray, vel_chair: FloatArray, reach: float, touching: set[int]
+) -> tuple[int, int, set[int]]:
+    """The contacts begun this step between the chair at ``pos (2,)`` moving at ``vel_chair (2,)`` (m/s)
+    and the people of ``ep`` (centres nearer than ``reach`` m; those in ``touching`` already were), how
+    many of them it caused (closing on the person at over :data:`_CAUSED_SPEED`), and who touches now."""
+    snap = ep.people.snapshot()
+    here = snap.present.astype(bool)
+    ids = snap.ids[here]
+    rel = snap.xy[here] - pos
+    dist = np.hypot(rel[:, 0], rel[:, 1])
+    inside = np.flatnonzero(dist < reach)
+    contacts = caused = 0
+    for k in inside:
+        if int(ids[k]) in touching:
+            continue
+        contacts += 1
+        closing = float(vel_chair @ rel[k]) / max(float(dist[k]), 1e-9)
+        caused += closing > _CAUSED_SPEED
+    return contacts, caused, {int(i) for i in ids[inside]}
 
 
 def kinematic_oracle(
@@ -445,26 +456,15 @@ def kinematic_oracle(
             else:  # no plan: brake to a stop
                 v = math.copysign(max(0.0, abs(v) - chair.a_brake * dt), v)
                 w = math.copysign(max(0.0, abs(w) - chair.alpha_brake * dt), w)
-            heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
-            ep.people.step(dt, ChairAgent(pose[:2].copy(), v * heading, r_chair))
+            vel_chair = v * np.array([math.cos(pose[2]), math.sin(pose[2])])
+            ep.people.step(dt, ChairAgent(pose[:2].copy(), vel_chair, r_chair))
             pose = np.asarray(integrate_arc(pose, v, w, dt), dtype=float)
             k += 1
             t = k * dt
             track.append((t, float(pose[0]), float(pose[1])))
-            snap = ep.people.snapshot()
-            present = snap.present.astype(bool)
-            ids = snap.ids[present]
-            rel = snap.xy[present] - pose[:2]
-            dist = np.hypot(rel[:, 0], rel[:, 1])
-            inside = np.flatnonzero(dist < r_chair + r_person)
-            for j in inside:
-                if int(ids[j]) in touching:
-                    continue
-                contacts += 1
-                ahead = math.cos(pose[2]) * rel[j, 0] + math.sin(pose[2]) * rel[j, 1]
-                closing = v * float(ahead) / max(float(dist[j]), 1e-9)
-                caused += closing > _CAUSED_SPEED
-            touching = {int(i) for i in ids[inside]}
+            moving = v * np.array([math.cos(pose[2]), math.sin(pose[2])])  # along the heading reached
+            new, new_caused, touching = _contacts(ep, pose[:2], moving, r_chair + r_person, touching)
+            contacts, caused = contacts + new, caused + new_caused
             if math.hypot(*(goal[:2] - pose[:2])) <= world.goal_tolerance or t >= timeout - 1e-9:
                 break
     return PredictiveResult(
