@@ -12,7 +12,8 @@ within the chair's accelerations, in ``substeps``), kept where
   constant-velocity prediction at every sub-step (no blur: the plan is remade every cycle), or, where
   it is already nearer than that, gets no nearer;
 - the static risk (laser points and walls, :class:`RiskModel`'s) stays at most ``static_max``, or no
-  worse than where the chair is;
+  worse than where the chair is (with the defaults a gap narrower than about 1.23 m for the 0.45 m
+  disc is closed to it until the chair is in it: the shipped 1.1 m doorway is);
 
 with a cost of the time taken plus ``w_social`` times the social risk of the states passed (personal
 and interaction spaces as RiskRRT's social risk, so spaces are skirted when they can be). States are
