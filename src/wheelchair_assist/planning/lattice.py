@@ -181,8 +181,7 @@ class SpaceTimeLattice:
         min_speed = max(0.0, float(request.min_speed)) if math.isfinite(request.min_speed) else 0.0
         scene = request.scene
         risk = RiskModel(scene, self.footprint, pc, self.social, center=pose, root=(pose[0], pose[1], request.t))
-        static_root = float(risk.static_risk(pose[None, :2])[0])
-        social_root = float(risk.people_risk(pose[None, :2], np.array([request.t]))[1][0])
+        static_root, social_root = risk.static_root, risk.social_root
         people = scene.social.poses[:, :2] if scene.social.people else np.zeros((0, 2))
         vel = scene.social.velocities if scene.social.people else np.zeros((0, 2))
         reach = self.footprint.bounding_radius + pc.person_radius
@@ -223,8 +222,8 @@ class SpaceTimeLattice:
             if people.shape[0]:
                 ok &= _clear_of_people(poses, people + taus[:, None, None] * vel, gap0, reach, need(taus - tau0))
             times = np.broadcast_to(request.t + (layer - 1) * c.step + sub_t, (m, p, c.substeps)).reshape(-1)
-            _, social = risk.people_risk(flat[:, :2], times)
-            social = no_worse_than_root(social, social_root).reshape(m, p, c.substeps).max(axis=2)
+            social = no_worse_than_root(risk.social_risk(flat[:, :2], times), social_root)
+            social = social.reshape(m, p, c.substeps).max(axis=2)
             cost = g[:, None] + c.step + c.w_social * social * c.step
             rows, cols = np.nonzero(ok)
             grown += rows.size

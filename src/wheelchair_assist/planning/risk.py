@@ -173,21 +173,44 @@ class RiskModel:
         p_coll = np.zeros(k)
         f_max = np.zeros(k)
         tau = np.maximum(np.asarray(t, dtype=float) - self._stamp, 0.0)
-        c = self.social_cfg
         if self._n_people and k:
             kk, pp, rel, dist = self._people_pairs(xy, tau)
             if kk.size:
                 p_coll = self._collision(kk, pp, tau, dist, k)
                 self._personal_space(kk, pp, rel, dist, f_max)
-        if self._n_groups and k:
+        return np.asarray(p_coll), self._social_from(xy, tau, f_max)
+
+    def social_risk(self, xy: FloatArray, t: FloatArray) -> FloatArray:
+        """``(K,)`` the social risk of :meth:`people_risk` alone (its collision risk is not computed)."""
+        f_max = np.zeros(xy.shape[0])
+        tau = np.maximum(np.asarray(t, dtype=float) - self._stamp, 0.0)
+        if self._n_people and xy.shape[0]:
+            kk, pp, rel, dist = self._people_pairs(xy, tau)
+            if kk.size:
+                self._personal_space(kk, pp, rel, dist, f_max)
+        return self._social_from(xy, tau, f_max)
+
+    @property
+    def static_root(self) -> float:
+        """The static risk where the chair is (the root given; 0 without one)."""
+        return self._static_root
+
+    @property
+    def social_root(self) -> float:
+        """The social risk where the chair is (the root given; 0 without one)."""
+        return self._social_root
+
+    def _social_from(self, xy: FloatArray, tau: FloatArray, f_max: FloatArray) -> FloatArray:
+        """The social risk ``(K,)`` from the personal spaces' field ``f_max (K,)`` and the groups' at ``tau``:
+        the field where it is inside a contour (``f >= tau_s``), else ``social_weight`` times it."""
+        if self._n_groups and xy.shape[0]:
             centers = self._group_centers[None, :, :] + tau[:, None, None] * self._group_velocity[None, :, :]
             rel_g = centers - xy[:, None, :]
             dist_g = np.hypot(rel_g[..., 0], rel_g[..., 1])
             gap = np.maximum(dist_g - self.radius - self.cfg.social_margin, 0.0)
             fg = np.exp(-(gap * gap) / (2.0 * self._group_sigma**2))
             f_max = np.maximum(f_max, fg.max(axis=1))
-        p_social = np.where(f_max >= c.tau_s, f_max, self.cfg.social_weight * f_max)
-        return np.asarray(p_coll), np.asarray(p_social)
+        return np.asarray(np.where(f_max >= self.social_cfg.tau_s, f_max, self.cfg.social_weight * f_max))
 
     def _collision(self, kk: IntArray, pp: IntArray, tau: FloatArray, dist: FloatArray, k: int) -> FloatArray:
         """``(k,)`` probability of touching any person, from the pairs ``(kk, pp)`` sorted by node then person
