@@ -192,3 +192,38 @@ def test_an_episode_reports_caused_and_suffered_beside_the_total() -> None:
     res = ep.run(3)
     m = trial_metrics(res, ep.dt)
     assert m["collisions"] == m["collisions_caused"] + m["collisions_suffered"] >= 1
+
+
+class Appearing:
+    """One person who is absent until ``t_appear`` s and then stands at ``ahead`` m in front of wherever
+    the chair is (a replay's track beginning at the chair: nobody could have seen them coming); with
+    ``t_appear = 0`` they stand at the chair's position ``ahead`` m on from the start all along."""
+
+    def __init__(self, t_appear: float, ahead: float) -> None:
+        self.t_appear, self.ahead = t_appear, ahead
+        self.reset(np.random.default_rng(0))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.t, self.xy, self.here = 0.0, np.array([[self.ahead, 0.0]]), self.t_appear <= 0.0
+
+    def step(self, dt: float, chair: ChairAgent | None) -> None:
+        self.t += dt
+        if not self.here and self.t >= self.t_appear - 1e-9 and chair is not None:
+            self.xy = np.array([[float(chair.xy[0]) + self.ahead, float(chair.xy[1])]])
+            self.here = True
+
+    def snapshot(self) -> PeopleSnapshot:
+        present = np.array([self.here])
+        return PeopleSnapshot(np.array([1]), self.xy.copy(), np.zeros((1, 2)), np.zeros(1), present, ())
+
+
+def test_a_person_who_appears_touching_the_chair_is_a_suffered_contact() -> None:
+    # The chair drives on at the user's pace; someone begins 0.5 m ahead of its centre (inside its 0.45 m
+    # disc and their 0.25 m body): the chair's speed toward them is the user's, but nobody could have
+    # seen them. Standing there from the start, the same person is a caused contact.
+    appeared = Episode(_world(), "none", "direct", impairment="none", human_motion=Appearing(4.0, 0.5)).run(3)
+    [hit] = [e for e in appeared.events if isinstance(e, Collision)]
+    assert hit.kind == "person" and not hit.caused and hit.t == pytest.approx(4.0, abs=0.06)
+    stood = Episode(_world(), "none", "direct", impairment="none", human_motion=Appearing(0.0, 3.0)).run(3)
+    hits = [e for e in stood.events if isinstance(e, Collision)]
+    assert hits and hits[0].caused

@@ -225,6 +225,7 @@ class Episode:
         self._held_command = (0.0, 0.0)
         self._contacts.reset()
         self._spaces.reset()
+        self._present_before: set[int] = set()
         self.events: list[Event] = []
         self.outcome: Outcome | None = None
         self._rows: list[TraceRow] = []
@@ -429,10 +430,15 @@ class Episode:
         for kind, ident in self._contacts.update(gaps):
             if kind == "wall":
                 events.append(Collision(self.t, "wall", self.world.walls.names[ident], caused=True))
+            elif ident not in self._present_before:
+                # Someone who appears already touching the chair (a replay's track beginning there) could be
+                # seen by no sensor and avoided by no chair: the contact is suffered (DESIGN 12).
+                events.append(Collision(self.t, "person", str(ident), caused=False))
             else:
                 xy = snap.xy[row_of_id[ident]]
                 closing = approach_speed(self.pose, self._held_command[0], self._held_command[1], self.footprint, xy)
                 events.append(Collision(self.t, "person", str(ident), caused=closing > CAUSED_SPEED))
+        self._present_before = set(row_of_id)
         # Spaces reach at most a few metres: people farther away cannot be entered this step.
         c = self.config.social
         widest = max(c.sigma_front, c.sigma_rear, c.sigma_side) * math.sqrt(-2.0 * math.log(c.tau_s))

@@ -2,7 +2,8 @@
 
 A collision is *caused* by the chair or *suffered* by it (DESIGN 12): caused when the chair moved into
 the obstacle, its velocity toward the contact point above :data:`CAUSED_SPEED` at contact; suffered when
-a person walked into a stopped or receding chair. Walls and furniture do not move: their contacts are
+a person walked into a stopped or receding chair, or appeared already touching it (a replay's track
+beginning there, which no sensor could have seen). Walls and furniture do not move: their contacts are
 always caused.
 """
 
