@@ -217,8 +217,12 @@ def test_d_A_and_the_guard_take_people_where_they_will_be() -> None:
     far = [Person(1.0, -1.9, math.pi / 2, 0.0, 1.2)]  # 1.9 m to the side, 1 m ahead
     assert first(CFG, far).d_A < first(now_only, far).d_A - 0.5  # type: ignore[attr-defined]  # 0.13 m, 0.72 m
     # Without a plan the guard stops short of where the walker's body will be, not only of where it is.
+    # The walker's future body leaves 0.109 m of free arc, 0.009 m beyond the stop margin: room to stop
+    # from 0.106 m/s (one period at that speed, then braking at 1.5 m/s^2), of the 0.79 m/s asked.
     near = [Person(0.8, -1.1, math.pi / 2, 0.0, 1.2)]
-    assert first(now_only, near).alpha_v == 0.0 and first(CFG, near).alpha_v == 1.0  # type: ignore[attr-defined]
+    assert first(now_only, near).alpha_v == 0.0  # type: ignore[attr-defined]
+    guarded = first(CFG, near)
+    assert (1.0 - guarded.alpha_v) * guarded.v_op == pytest.approx(0.106, abs=0.01)  # type: ignore[attr-defined]
     # Someone standing is where they are: the prediction changes nothing.
     standing = [Person(1.0, -1.9, math.pi / 2)]
     assert first(CFG, standing).d_A == pytest.approx(first(now_only, standing).d_A)  # type: ignore[attr-defined]

@@ -16,6 +16,7 @@ from wheelchair_assist.danger import (
     clip_segments_to_half_plane,
     danger_distance,
     first_blocked,
+    guard_distance,
     held_arc,
     predicted_danger_distance,
     stop_speed,
@@ -209,3 +210,56 @@ def test_stop_speed_uses_the_room_with_what_comes_toward_the_chair(
     else:
         assert closing / rate >= room - 1e-12
     assert stop_speed(room, a, rate, closing + more) <= v
+
+
+@given(
+    x=st.floats(0.3, 2.5),
+    y=st.floats(-1.5, 1.5),
+    wall=st.floats(0.5, 1.5),
+    v=st.floats(0.1, 1.0),
+    omega=st.floats(-1.0, 1.0),
+    person=st.booleans(),
+)
+def test_the_guards_free_arc_is_a_lower_bound_that_moves_with_the_chair(
+    x: float, y: float, wall: float, v: float, omega: float, person: bool
+) -> None:
+    # The guard searches the arc every 5 cm; its answer is never more than the free arc found 100 times
+    # finer, never less than the last free pose of its own search, and within one step of either.
+    seg = np.array([[-5.0, wall, 5.0, wall]])
+    pts = np.array([[x, y]])
+    caps = np.array([[x, y, x + 0.3, y - 0.2, 0.25]]) if person else np.zeros((0, 5))
+    empty = np.zeros((0, 4, 2))
+
+    def free(step: float) -> float:
+        return guard_distance(
+            np.zeros(3), FP, points=pts, segments=seg, contours=empty, discs=None, command=(v, omega),
+            horizon=1.0, step=step, capsules=caps, margin=0.03,
+        )  # fmt: skip
+
+    coarse, fine = free(0.05), free(0.0005)
+    assert coarse <= fine + 1e-9
+    assert fine - coarse <= 0.05 + 1e-9
+    if coarse < 1.0:  # blocked within the horizon: at least the last pose its 5 cm search found free
+        s, poses = held_arc(np.zeros(3), (v, omega), 1.0, 0.05)
+        blocked = blocked_poses(
+            poses, FP, points=pts, segments=seg, contours=empty, capsules=caps, escape=True, margin=0.03
+        )
+        k = int(np.argmax(blocked))
+        assert s[k - 1] - 1e-9 <= coarse <= s[k] + 1e-9
+
+
+def test_the_guards_free_arc_shrinks_with_the_chair_not_by_whole_steps() -> None:
+    # Driving toward a wall 1 m ahead, the free arc the guard reads falls by what the chair drove, to
+    # within a millimetre, at every 1 cm: the speed it allows falls smoothly instead of jumping to zero
+    # at each 5 cm step of its search (the stop-and-go behind a slow walker, shipped-s1-029).
+    seg = np.array([[1.0, -2.0, 1.0, 2.0]])
+
+    def read(d: float) -> float:
+        return guard_distance(
+            np.array([d, 0.0, 0.0]), FP, points=np.zeros((0, 2)), segments=seg, contours=np.zeros((0, 4, 2)),
+            discs=None, command=(0.5, 0.0), horizon=1.0, step=0.05, margin=0.03,
+        )  # fmt: skip
+
+    reads = [read(d) for d in np.arange(0.0, 0.5, 0.01)]
+    assert reads[0] == pytest.approx(1.0 - 0.45 - 0.03, abs=1e-3)
+    assert np.allclose(np.diff(reads), -0.01, atol=1e-3)

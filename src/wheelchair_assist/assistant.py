@@ -697,10 +697,10 @@ class Assistant:
             horizon=horizon,
             step=self._config.danger.user_path_step,
         )
-        # Room to stop in: the free arc less the margin and the search's resolution; one control period
-        # is driven before the next command (v dt + v^2 / (2 a_brake) <= room).
+        # Room to stop in: the free arc (a lower bound, continuous in the chair's pose) less the margin; one
+        # control period is driven before the next command (v dt + v^2 / (2 a_brake) <= room).
         step, rate = self._config.danger.user_path_step, self._config.control_rate_hz
-        v_safe = stop_speed(free - safety.stop_margin - step, chair.a_brake, rate)
+        v_safe = stop_speed(free - safety.stop_margin, chair.a_brake, rate)
         # A walker coming toward the chair closes the room to their body while the chair stops: the stop
         # is judged against where they will be (time to collision), not where they are (crowd-s1-019).
         for x, y, vx, vy, radius in guarded.walkers:
@@ -715,7 +715,7 @@ class Assistant:
                 step=step,
             )  # fmt: skip
             if free_j < horizon:
-                v_safe = min(v_safe, stop_speed(free_j - safety.stop_margin - step, chair.a_brake, rate, closing))
+                v_safe = min(v_safe, stop_speed(free_j - safety.stop_margin, chair.a_brake, rate, closing))
         return (0.0 if abs(v_op) <= v_safe else 1.0 - v_safe / abs(v_op)), v_safe
 
     def _align(

@@ -310,6 +310,7 @@ def _user_path_distance(
     escape: bool = False,
     capsules: FloatArray = _NO_CAPSULES,
     margin: float = 0.0,
+    refine: bool = False,
 ) -> float:
     s, poses = held_arc(pose, command, horizon, step)
     polys, discs = contours
@@ -321,7 +322,32 @@ def _user_path_distance(
         )  # fmt: skip
 
     first = first_blocked(poses, check)
-    return float(horizon) if first is None else float(s[first])
+    if first is None:
+        return float(horizon)
+    if not refine:
+        return float(s[first])
+    last_free = first - 1  # >= 0: with the escape poses[0] is never blocked
+    if not (escape and footprint.is_disc) or last_free < 0:
+        return float(s[max(last_free, 0)])
+    extra = _room_beyond(poses[[0, last_free], :2], footprint.radius + margin, pts, seg, polys, capsules)
+    return float(s[last_free] + min(max(extra, 0.0), float(s[first] - s[last_free])))
+
+
+def _room_beyond(
+    xy: FloatArray, r: float, points: FloatArray, segments: FloatArray, contours: FloatArray, capsules: FloatArray
+) -> float:
+    """How far (m) a disc of radius ``r`` may still travel from ``xy[1]``, a free pose of an arc that starts
+    at ``xy[0]``, before the escape rule of :func:`blocked_poses` blocks it: travelling ``d`` moves the
+    disc's centre by at most ``d``, so each signed gap falls by at most ``d``, and an obstacle blocks only
+    once its gap is at most ``min(0, its gap at xy[0])``. A lower bound (``inf`` with nothing around)."""
+    capsule_gaps = np.zeros((2, 0))
+    if capsules.shape[0]:
+        capsule_gaps = point_segment_distances(xy, capsules[:, :4]) - capsules[None, :, 4] - r
+    room = math.inf
+    for g in _signed_gaps(xy, r, points, segments, contours, capsule_gaps):
+        if g.shape[1]:
+            room = min(room, float((g[1] - np.minimum(0.0, g[0])).min()))
+    return room
 
 
 #: The poses of a held arc :func:`first_blocked` checks first (0.6 m at the default 5 cm step: the part
@@ -363,7 +389,12 @@ def guard_distance(
     """The guard's free arc (m): how far the chair can hold the user's ``command`` from ``pose`` before
     its footprint, grown by ``margin``, touches danger (``capsules`` among it, :func:`blocked_poses`), up
     to ``horizon``, allowed to leave what it already touches (the ``escape``; a polygon footprint is
-    blocked by whatever it touches)."""
+    blocked by whatever it touches).
+
+    A lower bound on that length, never more: the arc is searched every ``step`` m, and the answer is the
+    last free pose's arc length, plus (a disc footprint) the room its signed gaps still leave
+    (:func:`_room_beyond`), at most one ``step``. So the answer moves continuously with the chair instead of
+    by whole steps, and a guard that brakes for it does not stop and go in steps of ``step``."""
     pts = points[np.isfinite(points).all(axis=1)] if points.shape[0] else points
     seg = segments[np.isfinite(segments).all(axis=1)] if segments.shape[0] else segments
     return _user_path_distance(
@@ -378,6 +409,7 @@ def guard_distance(
         escape=True,
         capsules=capsules,
         margin=margin,
+        refine=True,
     )
 
 
