@@ -33,9 +33,10 @@ def _exertion_per_s(yield_turn: float) -> tuple[float, Outcome | None]:
 @pytest.mark.slow
 def test_a_left_weak_user_is_not_steered_away_from_the_route_they_turn_back_to() -> None:
     # Without the yield the plan turned the chair right at the doors while the user, whose left turns are
-    # weak, turned left back to the route: 1.5 rad/s of effort per second, against 0.01 alone (suite run).
+    # weak, turned left back to the route: 1.5 rad/s of effort per second, against 0.01 alone (suite run;
+    # 0.57 with the guard's continuous room, against 0.11 with the yield).
     with_yield, out_yield = _exertion_per_s(0.1)
     without, out_without = _exertion_per_s(0.0)
     assert out_yield is Outcome.SUCCESS and out_without is Outcome.SUCCESS
-    assert without > 1.0
-    assert with_yield < 0.3
+    assert without > 0.5
+    assert with_yield < 0.3 and with_yield < without / 3.0
