@@ -129,9 +129,36 @@ def test_a_replayed_person_walks_in_instead_of_appearing_out_of_nothing() -> Non
     assert walk_in(xy, vel, 0, dt)[0] is xy
 
 
-def test_walk_in_is_checked(tmp_path: Path) -> None:
-    f = _write(tmp_path, BASE + "replay: {file: traj/crowds_zara01.txt, walk_in: -1}\n")
-    with pytest.raises(ConfigError, match="walk_in"):
+def test_a_replayed_person_walks_out_instead_of_vanishing() -> None:
+    from wheelchair_assist.sim.loader import walk_out
+
+    dt = 0.1
+    xy = np.full((12, 2), np.nan)
+    vel = np.full((12, 2), np.nan)
+    xy[3:6] = [[1.0, 0.0], [1.1, 0.0], [1.2, 0.0]]  # the recording ends them at row 5, walking at 1 m/s
+    vel[3:6] = [1.0, 0.0]
+    a, v = walk_out(xy, vel, 3, dt)
+    assert np.isnan(a[:3]).all() and np.isnan(a[9:]).all()  # nothing before, 3 rows after
+    assert a[6:9] == pytest.approx(np.array([[1.3, 0.0], [1.4, 0.0], [1.5, 0.0]]))
+    assert v[6:9] == pytest.approx(np.tile([1.0, 0.0], (3, 1)))
+    assert np.array_equal(a[3:6], xy[3:6]) and np.isnan(xy[6:]).all()  # recorded rows and input untouched
+    # where the recording has them beyond the region they were cut to, they walk out there
+    recorded = xy.copy()
+    recorded[6:8] = [[1.25, 0.2], [1.3, 0.4]]
+    a2, _ = walk_out(xy, vel, 3, dt, recorded, np.where(np.isfinite(recorded), 1.0, np.nan))
+    assert a2[6:8] == pytest.approx(recorded[6:8]) and a2[8] == pytest.approx([1.5, 0.0])
+    # past the recording's end (the last row) everyone has left
+    late = xy.copy()
+    late[9:11] = [[3.0, 0.0], [3.1, 0.0]]
+    vel[9:11] = [1.0, 0.0]
+    assert np.isnan(walk_out(late, vel, 3, dt)[0][11]).all()
+    assert walk_out(xy, vel, 0, dt)[0] is xy
+
+
+@pytest.mark.parametrize("key", ["walk_in", "walk_out"])
+def test_walk_in_and_out_are_checked(tmp_path: Path, key: str) -> None:
+    f = _write(tmp_path, BASE + f"replay: {{file: traj/crowds_zara01.txt, {key}: -1}}\n")
+    with pytest.raises(ConfigError, match=key):
         load_scenario(f)
 
 
@@ -161,3 +188,33 @@ def test_no_replayed_person_of_the_crowd_appears_out_of_nothing(shared_data: Pat
         assert p1[k - rows : k, i].all()
         step = np.hypot(*np.diff(ours.xy[k - rows : k + 1, i], axis=0).T)
         assert step.max() < 2.5 * world.dt  # walking in, no jump (< 2.5 m/s)
+
+
+@pytest.mark.data
+def test_no_replayed_person_of_the_crowd_vanishes_where_they_stand(shared_data: Path) -> None:
+    """The recording's people end where it ends them (its camera's edge, its annotation's end); with
+    ``walk_out`` (3 s by default) each walks on for 3 s more (crowd-s1-002: one ended beside the chair,
+    and the empty scan that followed stopped it as a blind laser for 7.8 s)."""
+    from dataclasses import replace
+
+    from wheelchair_assist.config import from_mapping, read_yaml
+    from wheelchair_assist.sim.loader import read_replay, scenario_path
+    from wheelchair_assist.sim.schema import ScenarioSpec
+
+    world = load_scenario("crowd_zara01", data_dir=shared_data)
+    src = scenario_path("crowd_zara01")
+    spec = from_mapping(ScenarioSpec, read_yaml(src)).replay
+    assert spec is not None and spec.walk_out == 3.0
+    bare = read_replay(replace(spec, walk_out=0.0), src, shared_data, str(src), world.dt, world.steps).tracks
+    ours = world.replay
+    rows = round(3.0 / world.dt)
+    p0 = np.isfinite(bare.xy).all(axis=2)
+    p1 = np.isfinite(ours.xy).all(axis=2)
+    assert (p1 | ~p0).all()  # everyone recorded is still there
+    last = p0.shape[0] - 1
+    ends = [(k, i) for i in range(p0.shape[1]) for k in np.flatnonzero(p0[:-1, i] & ~p0[1:, i]) if k + rows < last]
+    assert len(ends) > 5
+    for k, i in ends:
+        assert p1[k : k + rows + 1, i].all()
+        step = np.hypot(*np.diff(ours.xy[k : k + rows + 1, i], axis=0).T)
+        assert step.max() < 2.5 * world.dt  # walking out, no jump (< 2.5 m/s)

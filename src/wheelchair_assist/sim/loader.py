@@ -99,6 +99,7 @@ def read_replay(
             continue
         vel = np.where(present[:, None], vel, np.nan)
         xy, vel = walk_in(xy, vel, round(spec.walk_in / dt), dt, recorded, recorded_vel)
+        xy, vel = walk_out(xy, vel, round(spec.walk_out / dt), dt, recorded, recorded_vel)
         ids.append(pid + spec.id_offset)
         xys.append(xy)
         vels.append(vel)
@@ -145,6 +146,29 @@ def walk_in(
             xy[rows_j[known]] = recorded[rows_j[known]]
             vel[rows_j[known]] = recorded_vel[rows_j[known]]
     return xy, vel
+
+
+def walk_out(
+    xy: FloatArray,
+    vel: FloatArray,
+    rows: int,
+    dt: float,
+    recorded: FloatArray | None = None,
+    recorded_vel: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`walk_in` backwards in time: each of the track's endings (a present row ``k``, then an absent
+    one) followed by up to ``rows`` rows of the person walking on, where the recording has them or at
+    the velocity of row ``k``, so that nobody vanishes where a recording ends them (beside the chair:
+    a near obstacle gone in one scan, which the assistant must take for a blind laser). The last row is
+    kept as it was: past the recording's end everyone has left."""
+    if rows <= 0:
+        return xy, vel
+    back = None if recorded is None else recorded[::-1]
+    back_vel = None if recorded_vel is None else -recorded_vel[::-1]
+    out_xy, out_vel = walk_in(xy[::-1], -vel[::-1], rows, dt, back, back_vel)
+    out_xy, out_vel = out_xy[::-1].copy(), -out_vel[::-1]
+    out_xy[-1], out_vel[-1] = xy[-1], vel[-1]
+    return out_xy, out_vel
 
 
 def _replay_groups(spec: ReplaySpec, scenario: Path, data_dir: Path | None, source: str) -> tuple[tuple[int, ...], ...]:
@@ -194,5 +218,6 @@ __all__ = [
     "scenario_path",
     "shipped_scenarios",
     "walk_in",
+    "walk_out",
     "world_from_spec",
 ]

@@ -130,6 +130,8 @@ class ReplaySpec:
     being replayed as is. ``walk_in`` (s): a person appears this long before their track begins (or
     begins again) in the trial, walking in at its first velocity, as one does from beyond a camera's view
     or from before an annotation starts; ``0``: out of nothing, where the recording begins them.
+    ``walk_out`` (s): likewise, a person leaves this long after their track ends, walking on at its last
+    velocity; ``0``: they vanish where the recording ends them.
     """
 
     file: str = ""
@@ -142,10 +144,13 @@ class ReplaySpec:
     id_offset: int = 1000
     reactive: bool = False
     walk_in: float = 3.0
+    walk_out: float = 3.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.walk_in) and 0.0 <= self.walk_in <= 60.0):
-            raise ConfigError(f"walk_in must be in [0, 60] s, got {self.walk_in}", "walk_in")
+        for key in ("walk_in", "walk_out"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and 0.0 <= value <= 60.0):
+                raise ConfigError(f"{key} must be in [0, 60] s, got {value}", key)
         if not self.file:
             raise ConfigError("file must name a trajectory file (frame ped_id x y)", "file")
         if not (math.isfinite(self.frame_period) and self.frame_period > 0.0):
