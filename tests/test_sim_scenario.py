@@ -162,10 +162,9 @@ def test_walk_in_and_out_are_checked(tmp_path: Path, key: str) -> None:
         load_scenario(f)
 
 
-@pytest.mark.data
-def test_no_replayed_person_of_the_crowd_appears_out_of_nothing(shared_data: Path) -> None:
-    """The recording's people appear where it begins them (its camera's edge, its annotation's start);
-    with ``walk_in`` (3 s by default) each is there, walking, 3 s before."""
+def _zara01_with_and_without(shared_data: Path, key: str) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """crowd_zara01's replay as shipped and with ``key`` (walk_in or walk_out, 3 s as shipped) set to 0:
+    the control period, who is present in each ``(T, R)`` and the shipped tracks' positions ``(T, R, 2)``."""
     from dataclasses import replace
 
     from wheelchair_assist.config import from_mapping, read_yaml
@@ -175,19 +174,27 @@ def test_no_replayed_person_of_the_crowd_appears_out_of_nothing(shared_data: Pat
     world = load_scenario("crowd_zara01", data_dir=shared_data)
     src = scenario_path("crowd_zara01")
     spec = from_mapping(ScenarioSpec, read_yaml(src)).replay
-    assert spec is not None and spec.walk_in == 3.0
-    bare = read_replay(replace(spec, walk_in=0.0), src, shared_data, str(src), world.dt, world.steps).tracks
+    assert spec is not None and getattr(spec, key) == 3.0
+    bare = read_replay(replace(spec, **{key: 0.0}), src, shared_data, str(src), world.dt, world.steps).tracks
     ours = world.replay
-    rows = round(3.0 / world.dt)
     p0 = np.isfinite(bare.xy).all(axis=2)
     p1 = np.isfinite(ours.xy).all(axis=2)
     assert (p1 | ~p0).all()  # everyone recorded is still there
+    return world.dt, p0, p1, ours.xy
+
+
+@pytest.mark.data
+def test_no_replayed_person_of_the_crowd_appears_out_of_nothing(shared_data: Path) -> None:
+    """The recording's people appear where it begins them (its camera's edge, its annotation's start);
+    with ``walk_in`` (3 s by default) each is there, walking, 3 s before."""
+    dt, p0, p1, xy = _zara01_with_and_without(shared_data, "walk_in")
+    rows = round(3.0 / dt)
     begins = [(k, i) for i in range(p0.shape[1]) for k in np.flatnonzero(p0[1:, i] & ~p0[:-1, i]) + 1 if k >= rows]
     assert len(begins) > 5
     for k, i in begins:
         assert p1[k - rows : k, i].all()
-        step = np.hypot(*np.diff(ours.xy[k - rows : k + 1, i], axis=0).T)
-        assert step.max() < 2.5 * world.dt  # walking in, no jump (< 2.5 m/s)
+        step = np.hypot(*np.diff(xy[k - rows : k + 1, i], axis=0).T)
+        assert step.max() < 2.5 * dt  # walking in, no jump (< 2.5 m/s)
 
 
 @pytest.mark.data
@@ -195,26 +202,12 @@ def test_no_replayed_person_of_the_crowd_vanishes_where_they_stand(shared_data: 
     """The recording's people end where it ends them (its camera's edge, its annotation's end); with
     ``walk_out`` (3 s by default) each walks on for 3 s more (crowd-s1-002: one ended beside the chair,
     and the empty scan that followed stopped it as a blind laser for 7.8 s)."""
-    from dataclasses import replace
-
-    from wheelchair_assist.config import from_mapping, read_yaml
-    from wheelchair_assist.sim.loader import read_replay, scenario_path
-    from wheelchair_assist.sim.schema import ScenarioSpec
-
-    world = load_scenario("crowd_zara01", data_dir=shared_data)
-    src = scenario_path("crowd_zara01")
-    spec = from_mapping(ScenarioSpec, read_yaml(src)).replay
-    assert spec is not None and spec.walk_out == 3.0
-    bare = read_replay(replace(spec, walk_out=0.0), src, shared_data, str(src), world.dt, world.steps).tracks
-    ours = world.replay
-    rows = round(3.0 / world.dt)
-    p0 = np.isfinite(bare.xy).all(axis=2)
-    p1 = np.isfinite(ours.xy).all(axis=2)
-    assert (p1 | ~p0).all()  # everyone recorded is still there
+    dt, p0, p1, xy = _zara01_with_and_without(shared_data, "walk_out")
+    rows = round(3.0 / dt)
     last = p0.shape[0] - 1
     ends = [(k, i) for i in range(p0.shape[1]) for k in np.flatnonzero(p0[:-1, i] & ~p0[1:, i]) if k + rows < last]
     assert len(ends) > 5
     for k, i in ends:
         assert p1[k : k + rows + 1, i].all()
-        step = np.hypot(*np.diff(ours.xy[k : k + rows + 1, i], axis=0).T)
-        assert step.max() < 2.5 * world.dt  # walking out, no jump (< 2.5 m/s)
+        step = np.hypot(*np.diff(xy[k : k + rows + 1, i], axis=0).T)
+        assert step.max() < 2.5 * dt  # walking out, no jump (< 2.5 m/s)
