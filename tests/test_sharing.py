@@ -151,13 +151,12 @@ def test_the_policy_registry_matches_the_configuration_and_the_protocol() -> Non
 
 
 def test_yielded_alpha_golden() -> None:
-    # Halfway from the first social space (s = 0.5), the user turning at half of yield_turn against the
-    # plan: 1 - 0.25.
+    # Halfway out of danger (s = 0.5), the user turning at half of yield_turn against the plan: 1 - 0.25.
     assert yielded_alpha(0.5, 0.05, -0.4, 1.75, 0.5, 3.0, 0.1) == pytest.approx(0.375)
     assert yielded_alpha(0.5, -0.3, 0.4, 1.75, 0.5, 3.0, 0.1) == pytest.approx(0.25)  # firm: f = 1
     assert yielded_alpha(0.5, 0.3, 0.4, 1.75, 0.5, 3.0, 0.1) == 0.5  # the same way: no yield
-    assert yielded_alpha(1.0, -0.3, 0.4, 0.3, 0.5, 3.0, 0.1) == 1.0  # near a space: the plan keeps it
-    assert yielded_alpha(0.5, -0.3, 0.4, math.nan, 0.5, 3.0, 0.1) == 0.5  # unknown d_S: no yield
+    assert yielded_alpha(1.0, -0.3, 0.4, 0.3, 0.5, 3.0, 0.1) == 1.0  # in danger: the plan keeps it
+    assert yielded_alpha(0.5, -0.3, 0.4, math.nan, 0.5, 3.0, 0.1) == 0.5  # unknown d_A: no yield
     assert yielded_alpha(0.5, -0.3, 0.4, 1.75, 0.5, 3.0, 0.0) == 0.5  # off: eq. 8
 
 
@@ -166,16 +165,15 @@ turn = st.floats(-1.0, 1.0)
 
 @given(st.floats(0.0, 1.0), turn, turn, st.floats(0.0, 6.0), st.floats(0.01, 0.5))
 def test_yielded_alpha_only_lowers_the_share_against_the_user(
-    a_w: float, omega_op: float, omega_r: float, d_S: float, yield_turn: float
+    a_w: float, omega_op: float, omega_r: float, d_A: float, yield_turn: float
 ) -> None:
-    out = yielded_alpha(a_w, omega_op, omega_r, d_S, 0.5, 3.0, yield_turn)
+    out = yielded_alpha(a_w, omega_op, omega_r, d_A, 0.5, 3.0, yield_turn)
     assert 0.0 <= out <= a_w
-    if omega_op * omega_r >= 0.0 or d_S <= 0.5:
+    if omega_op * omega_r >= 0.0 or d_A <= 0.5:
         assert out == a_w
-    # A firmer turn against the plan, or a user's path farther from a social space, never gives the plan
-    # more of the steering.
-    assert yielded_alpha(a_w, 1.5 * omega_op, omega_r, d_S, 0.5, 3.0, yield_turn) <= out + 1e-12
-    assert yielded_alpha(a_w, omega_op, omega_r, d_S + 0.5, 0.5, 3.0, yield_turn) <= out + 1e-12
+    # A firmer turn against the plan, or more room, never gives the plan more of the steering.
+    assert yielded_alpha(a_w, 1.5 * omega_op, omega_r, d_A, 0.5, 3.0, yield_turn) <= out + 1e-12
+    assert yielded_alpha(a_w, omega_op, omega_r, d_A + 0.5, 0.5, 3.0, yield_turn) <= out + 1e-12
 
 
 def test_the_proposed_policies_yield_the_turn_to_a_user_turning_against_the_plan() -> None:
@@ -184,10 +182,10 @@ def test_the_proposed_policies_yield_the_turn_to_a_user_turning_against_the_plan
     from wheelchair_assist.planning import Scene
     from wheelchair_assist.sharing import SharingContext, make_policy
 
-    def ctx(omega_op: float, d_A: float, d_S: float | None = None) -> SharingContext:
+    def ctx(omega_op: float, d_A: float) -> SharingContext:
         return SharingContext(
             0.0, 0.05, np.zeros(3), (0.5, omega_op), (0.4, -0.5), True, (0.5, 0.0), d_A,
-            IntentionEstimate(np.ones(3), 1.0), Scene(), CHAIR, 0.25, d_S,
+            IntentionEstimate(np.ones(3), 1.0), Scene(), CHAIR,
         )  # fmt: skip
 
     for name in ("proposed", "confidence"):
@@ -198,11 +196,6 @@ def test_the_proposed_policies_yield_the_turn_to_a_user_turning_against_the_plan
         assert against.alpha_v == along.alpha_v == pytest.approx(a_v)  # the speed's share is eq. 9's
         assert against.omega == pytest.approx(0.75 * 0.2 + 0.25 * -0.5)
         assert policy.command(ctx(0.2, 0.3)).alpha_omega == 1.0  # in danger the plan keeps the steering
-        # ... unless the danger is a wall or a body, the guard's, and no social space lies on the user's
-        # path (d_S: d_A over the spaces alone): then the user's firm turn takes all of it back.
-        assert policy.command(ctx(0.2, 0.3, d_S=3.0)).alpha_omega == 0.0
-        assert policy.command(ctx(0.2, 0.3, d_S=0.3)).alpha_omega == 1.0
-        assert policy.command(ctx(-0.2, 0.3, d_S=3.0)).alpha_omega == 1.0  # turning the plan's way: eq. 8
     uniform = make_policy(SharingConfig(policy="uniform"))
     assert uniform.command(ctx(0.2, 1.75)).alpha_omega == pytest.approx(0.5)  # the paper's uniform: unchanged
     from wheelchair_assist.sharing import shared_command

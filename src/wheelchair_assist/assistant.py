@@ -502,19 +502,10 @@ class Assistant:
                 v_r, omega_r = v, w
         else:
             fast.align.reset()
-            d_S = None
-            if self.policy.plans and omega_op * omega_r < 0.0:
-                # The user turns against the plan: how near their own path comes to a social space decides
-                # how much of the turn they get back (sharing.yielded_alpha); walls and bodies are the guard's.
-                d_S = predicted_danger_distance(
-                    pose, cfg.chair.footprint, cfg.danger, cfg.sharing.d_Amax, points=_NO_POINTS,
-                    segments=_NO_SEGMENTS, social=scene.social, prediction=self.prediction_horizon,
-                    command=(v_op, omega_op),
-                )  # fmt: skip
             v, w, a_v, a_w = self.policy.command(
                 SharingContext(
                     checked.t, dt, pose, (v_op, omega_op), (v_r, omega_r), path is not None, fast.last_command, d_A,
-                    plan.intention, scene, cfg.chair, cfg.planner.person_radius, d_S,
+                    plan.intention, scene, cfg.chair, cfg.planner.person_radius,
                 )
             )  # fmt: skip
         if path is not None and self.policy.plans:

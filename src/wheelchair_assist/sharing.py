@@ -82,24 +82,22 @@ def alpha_v(alpha_omega: float | FloatArray) -> float | FloatArray:
 
 
 def yielded_alpha(
-    a_w: float, omega_op: float, omega_r: float, d_S: float, d_Amin: float, d_Amax: float, yield_turn: float
+    a_w: float, omega_op: float, omega_r: float, d_A: float, d_Amin: float, d_Amax: float, yield_turn: float
 ) -> float:
     """The angular share ``a_w`` once the user's turn against the plan's is heard (issue 19).
 
     When the user turns one way (``omega_op``, rad/s) and the plan the other (``omega_r``), the correction
     is not in the direction of the user's intention, which is the paper's reason for sharing the turn at
     all; so the share falls to ``a_w (1 - f s)``, with ``f = min(1, |omega_op| / yield_turn)`` how firmly
-    the user turns and ``s = (d_S - d_Amin) / (d_Amax - d_Amin)`` (clipped to [0, 1]) how far the user's
-    own path is from the first social space (``d_S``, m: ``d_A`` over the people's and groups' spaces
-    alone). Walls, obstacles and bodies do not hold the share back: the guard of DESIGN 11 keeps the
-    chair off them whoever steers, and only the plan keeps it out of the spaces; below ``d_Amin`` of one
-    the plan keeps all of its share. Agreeing turns, a straight stick, an unknown ``d_S`` or
-    ``yield_turn = 0`` leave ``a_w`` as it is. Result in ``[0, a_w]``.
+    the user turns and ``s = (d_A - d_Amin) / (d_Amax - d_Amin)`` (clipped to [0, 1]) how far the chair
+    is from danger: below ``d_Amin`` the plan keeps all of its share, and the guard of DESIGN 11 stays on
+    whatever the share. Agreeing turns, a straight stick, an unknown ``d_A`` or ``yield_turn = 0`` leave
+    ``a_w`` as it is. Result in ``[0, a_w]``.
     """
-    if yield_turn <= 0.0 or not omega_op * omega_r < 0.0 or not math.isfinite(d_S):
+    if yield_turn <= 0.0 or not omega_op * omega_r < 0.0 or not math.isfinite(d_A):
         return a_w
     f = min(1.0, abs(omega_op) / yield_turn)
-    s = min(1.0, max(0.0, (d_S - d_Amin) / (d_Amax - d_Amin)))
+    s = min(1.0, max(0.0, (d_A - d_Amin) / (d_Amax - d_Amin)))
     return a_w * (1.0 - f * s)
 
 
@@ -122,9 +120,7 @@ class SharingContext:
     tracked this step (without one the reference is zero); ``last_command`` the previous output; ``d_A``
     (m) the distance to danger; ``intention`` the short-term goal estimate (goal, confidence ``P_g``,
     candidates and their posterior); ``scene`` the checked scene (world frame); ``chair`` its footprint
-    and limits; ``body_radius`` (m) a person's body, for the policies that avoid bodies; ``d_S`` (m)
-    ``d_A`` over the social spaces alone, when the assistant measured it (a user turning against the
-    plan, :func:`yielded_alpha`), else None (``d_A`` stands in)."""
+    and limits; ``body_radius`` (m) a person's body, for the policies that avoid bodies."""
 
     t: float
     dt: float
@@ -138,7 +134,6 @@ class SharingContext:
     scene: Scene
     chair: ChairConfig
     body_radius: float = 0.25
-    d_S: float | None = None
 
 
 class SharingPolicy(Protocol):
@@ -242,18 +237,14 @@ class ProposedSharing(_DangerInterval):
         a_w = self._alpha_omega(d_A)
         return float(alpha_v(a_w)), a_w
 
-    def turn_shares(
-        self, d_A: float, confidence: float, omega_op: float, omega_r: float, d_S: float | None = None
-    ) -> tuple[float, float]:
+    def turn_shares(self, d_A: float, confidence: float, omega_op: float, omega_r: float) -> tuple[float, float]:
         """The shares at ``d_A`` and ``P_g`` with the turn yielded to a user turning ``omega_op`` against
-        the plan's ``omega_r`` (rad/s), as far as the user's path is from the social spaces (``d_S``, m;
-        None: ``d_A``)."""
+        the plan's ``omega_r`` (rad/s)."""
         a_v, a_w = self.gains(d_A, confidence)
-        d_S = d_A if d_S is None else d_S
-        return a_v, yielded_alpha(a_w, omega_op, omega_r, d_S, self.d_Amin, self.d_Amax, self.yield_turn)
+        return a_v, yielded_alpha(a_w, omega_op, omega_r, d_A, self.d_Amin, self.d_Amax, self.yield_turn)
 
     def shares(self, ctx: SharingContext) -> tuple[float, float]:
-        return self.turn_shares(ctx.d_A, ctx.intention.confidence, ctx.command[1], ctx.reference[1], ctx.d_S)
+        return self.turn_shares(ctx.d_A, ctx.intention.confidence, ctx.command[1], ctx.reference[1])
 
     def kept_speed(self, v_op: float) -> float:
         return (1.0 - ALPHA_V_MAX) * max(0.0, v_op)
@@ -617,15 +608,13 @@ def shared_command(
     v_r: float,
     omega_r: float,
     confidence: float = 1.0,
-    d_S: float | None = None,
 ) -> tuple[float, float, float, float]:
     """Gains and blend in one call: returns ``(v, omega, alpha_v, alpha_omega)`` before clipping. Under
     ``proposed`` and ``confidence`` the turn is yielded to a user turning against the plan, as the
-    policies do (:meth:`ProposedSharing.turn_shares`, ``cfg.yield_turn``; ``d_S`` the social spaces'
-    ``d_A``, None: ``d_A``)."""
+    policies do (:meth:`ProposedSharing.turn_shares`, ``cfg.yield_turn``)."""
     policy = make_policy(cfg)
     if isinstance(policy, ProposedSharing):
-        a_v, a_w = policy.turn_shares(d_A, confidence, omega_op, omega_r, d_S)
+        a_v, a_w = policy.turn_shares(d_A, confidence, omega_op, omega_r)
     else:
         a_v, a_w = assistance_gains(cfg.policy, d_A, cfg.d_Amin, cfg.d_Amax, confidence)
     v, w = blend(v_op, omega_op, v_r, omega_r, a_v, a_w)
