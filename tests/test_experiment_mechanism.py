@@ -156,3 +156,59 @@ def test_set_changes_the_scenario_and_bad_settings_are_refused(capsys: pytest.Ca
     with pytest.raises(ValueError, match="did you mean"):
         prepare_world(ExperimentOptions(settings=(("intention.prior_rnage", 3.0),)))
     assert math.isfinite(world.sim.timeout)
+
+
+def test_point_table_pairs_each_trial_with_the_reference_policy() -> None:
+    """``versus``: the paired difference over trials of the same scene, index and seed; the reference
+    trial is the same point's where it was run there, else another folder's (``reference``)."""
+    a, b = {"planner.risk_max": 0.2}, {"planner.risk_max": 0.5}
+    runs = [
+        StoredRun(a, "proposed", "crowd-s1-000", 0, {"success": 1.0, "exertion": 4.0}, seed=7),
+        StoredRun(a, "proposed", "crowd-s1-001", 0, {"success": 0.0, "exertion": 9.0}, seed=8),
+        StoredRun(a, "proposed", "crowd-s1-002", 0, {"success": 1.0, "exertion": 1.0}, seed=9),  # no pair
+        StoredRun(b, "proposed", "crowd-s1-000", 0, {"success": 1.0, "exertion": 6.0}, seed=7),
+        StoredRun(b, "none", "crowd-s1-000", 0, {"success": 1.0, "exertion": 5.0}, seed=7),  # b's own
+    ]
+    arms = [
+        StoredRun({}, "none", "crowd-s1-000", 0, {"success": 1.0, "exertion": 1.0}, seed=7),
+        StoredRun({}, "none", "crowd-s1-001", 0, {"success": 1.0, "exertion": 2.0}, seed=8),
+        StoredRun({}, "none", "crowd-s1-002", 0, {"success": 1.0, "exertion": 0.0}, seed=99),  # another seed
+        StoredRun({}, "uniform", "crowd-s1-000", 0, {"success": 0.0, "exertion": 50.0}, seed=7),
+    ]
+    rows = point_table(runs, ("success", "exertion"), versus="none", reference=arms)
+    by = {(r["params"]["planner.risk_max"], r["policy"]): r for r in rows}
+    ra = by[(0.2, "proposed")]
+    assert ra["pairs"] == 2 and ra["trials"] == 3
+    assert ra["exertion - none"]["mean"] == pytest.approx(((4 - 1) + (9 - 2)) / 2)
+    assert ra["success - none"]["mean"] == pytest.approx(-0.5)
+    rb = by[(0.5, "proposed")]
+    assert rb["pairs"] == 1 and rb["exertion - none"]["mean"] == pytest.approx(1.0)  # its own point's none
+    assert "pairs" not in by[(0.5, "none")]
+    text = point_table_markdown(rows, ("exertion",))
+    assert text.splitlines()[0] == "| point | policy | trials | pairs | exertion | exertion - none |"
+    assert "| planner.risk_max=0.5 | none | 1 | - | 5.00 [5.00, 5.00] | - |" in text
+    # A reference that holds two differing trials of the same scene, index and seed cannot pair.
+    clash = [*arms, StoredRun({"x": 1}, "none", "crowd-s1-000", 0, {"success": 0.0, "exertion": 3.0}, seed=7)]
+    with pytest.raises(ValueError, match="at two points that differ"):
+        point_table(runs, ("exertion",), versus="none", reference=clash)
+    with pytest.raises(ValueError, match="no trial has a oracle trial"):
+        point_table(runs, ("exertion",), versus="oracle")
+
+
+def test_sweep_table_versus_a_reference_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``sweep-table FOLDER --versus uniform --reference DIR``: the pairs come from DIR's store."""
+    _fill(tmp_path / "sweep")
+    ref = ResultStore(tmp_path / "arms")
+    for i in range(3):
+        out = TrialOutput("none", i, 100 + i, "success", _metrics(40.0, 20.0), np.zeros((1, 2)),
+                          scene="corridor_group", user="right-weak", planner="riskrrt", variant="arms")  # fmt: skip
+        ref.add(out, "d", json.dumps({"sharing.policy": "none"}))
+    capsys.readouterr()
+    cmd = ["sweep-table", str(tmp_path / "sweep"), "--metrics", "exertion"]
+    assert main([*cmd, "--versus", "none", "--reference", str(tmp_path / "arms")]) == 0
+    printed = capsys.readouterr().out
+    assert printed.splitlines()[0].endswith("| pairs | exertion | exertion - none |")
+    assert printed.count("| 3 | ") == 16  # every point's uniform and proposed rows, 3 pairs each
+    assert "| 51.00 [" in printed and "| 11.00 [" in printed  # uniform: 50 + mean(i) = 51; 51 - 40 = 11
+    assert main([*cmd, "--reference", str(tmp_path / "arms")]) == 2
+    assert "--reference needs --versus" in capsys.readouterr().err

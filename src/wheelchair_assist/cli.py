@@ -547,8 +547,14 @@ def _cmd_sweep_table(args: argparse.Namespace) -> int:
     from .experiments.mechanism import TABLE_METRICS, point_table, point_table_markdown, stored_runs
 
     metrics = _csv(args.metrics) if args.metrics else TABLE_METRICS
+    if args.reference is not None and args.versus is None:
+        return _one_line_error(ValueError("--reference needs --versus POLICY (the policy to pair with)"))
     try:
-        text = point_table_markdown(point_table(stored_runs(args.folder), metrics, by_family=args.by_family), metrics)
+        reference = stored_runs(args.reference) if args.reference is not None else []
+        rows = point_table(
+            stored_runs(args.folder), metrics, by_family=args.by_family, versus=args.versus, reference=reference
+        )
+        text = point_table_markdown(rows, metrics)
     except ValueError as exc:
         return _one_line_error(exc)
     print(text, end="")
@@ -576,6 +582,20 @@ def _add_mechanism_commands(sub: argparse._SubParsersAction[argparse.ArgumentPar
     p.add_argument("folder", type=Path, help="a sweep's (or run's, suite's) output folder (its store/)")
     p.add_argument("--metrics", default=None, metavar="M,...", help="metrics (default: the d_A modes' table)")
     p.add_argument("--by-family", action="store_true", help="one row per scene family too")
+    p.add_argument(
+        "--versus",
+        default=None,
+        metavar="POLICY",
+        help="also each metric's paired difference from this policy (say none) over the same scenes and seeds",
+    )
+    p.add_argument(
+        "--reference",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="with --versus: take that policy's trials from DIR's store where FOLDER has none (e.g. a sweep of "
+        "examples/sweep_arms.yaml)",
+    )
     p.add_argument("--out", type=Path, default=None, metavar="MD", help="also write the table there")
     p.set_defaults(handler=_cmd_sweep_table)
 

@@ -7,7 +7,10 @@ parameters are in each row) and computes, for every point but the sharing policy
 per user pace, against the planner's speed, one panel per ``d_A`` mode
 (``examples/sweep_table1_mechanism.yaml``). ``wheelchair-assist sweep-table DIR`` writes the mean
 [95% interval] of any metrics per point and policy (optionally per scene family): the ``d_A`` modes'
-table. Both only read the store; nothing is re-run.
+table; with ``--versus none`` each row also gets its paired difference from the user alone over the same
+trials (same scene, trial index and seed), the reference taken from the same point or from another
+folder's store (``--reference DIR``: a sweep of the policies at their defaults on the same scenes and
+seeds, say ``examples/sweep_arms.yaml``). Both only read the store; nothing is re-run.
 """
 
 from __future__ import annotations
@@ -42,13 +45,14 @@ TABLE_METRICS = (
 @dataclass(frozen=True)
 class StoredRun:
     """One stored trial as these tables use it: its point's parameters (without the sharing policy),
-    its policy, its scene and trial index, and its metrics."""
+    its policy, its scene and trial index, its metrics and (when known) its seed."""
 
     params: Mapping[str, Any]
     policy: str
     scene: str
     trial: int
     metrics: Mapping[str, float]
+    seed: int | None = None
 
 
 def stored_runs(folder: str | Path) -> list[StoredRun]:
@@ -62,7 +66,7 @@ def stored_runs(folder: str | Path) -> list[StoredRun]:
         params = dict(json.loads(s.params)) if s.params else {}
         policy = str(params.pop("sharing.policy", s.key.policy))
         metrics = {k: float(v) for k, v in s.output.metrics.items() if k != "outcome"}
-        runs.append(StoredRun(params, policy, s.key.scene, int(s.key.trial), metrics))
+        runs.append(StoredRun(params, policy, s.key.scene, int(s.key.trial), metrics, int(s.key.seed)))
     if not runs:
         raise ValueError(f"{root}: the store holds no trial")
     return runs
@@ -122,17 +126,49 @@ def family_of(scene: str) -> str:
     return head if sep and head else scene
 
 
+def _reference_trials(
+    runs: Sequence[StoredRun], reference: Sequence[StoredRun], versus: str
+) -> tuple[dict[tuple[str, str, int, int | None], StoredRun], dict[tuple[str, int, int | None], StoredRun]]:
+    """``versus``'s trials by (point, scene, trial, seed) in ``runs``, and by (scene, trial, seed) in
+    ``reference`` (where one trial may stand at one point only: two differing trials of the same scene,
+    index and seed are an error, since a pairing could not choose between them)."""
+    here = {(_point_key(r.params), r.scene, r.trial, r.seed): r for r in runs if r.policy == versus}
+    there: dict[tuple[str, int, int | None], StoredRun] = {}
+    for r in reference:
+        if r.policy != versus:
+            continue
+        k = (r.scene, r.trial, r.seed)
+        if k in there and there[k].metrics != r.metrics:
+            raise ValueError(
+                f"the reference holds {versus} trial {r.trial} of {r.scene} at two points that differ "
+                f"({_params_text(there[k].params)}; {_params_text(r.params)}): give a folder with one"
+            )
+        there[k] = r
+    return here, there
+
+
 def point_table(
-    runs: Sequence[StoredRun], metrics: Sequence[str] = TABLE_METRICS, *, by_family: bool = False
+    runs: Sequence[StoredRun],
+    metrics: Sequence[str] = TABLE_METRICS,
+    *,
+    by_family: bool = False,
+    versus: str | None = None,
+    reference: Sequence[StoredRun] = (),
 ) -> list[dict[str, Any]]:
     """Mean [95% interval] of each metric per point and policy (and per scene family with
-    ``by_family``): ``{"params", "policy", "family" (or None), "trials", metric: {mean, ci95, n}}``."""
+    ``by_family``): ``{"params", "policy", "family" (or None), "trials", metric: {mean, ci95, n}}``.
+
+    With ``versus`` (a policy, say ``none``) every other policy's row also gets ``"versus"`` and
+    ``"pairs"`` and, per metric, ``"<metric> - <versus>"``: the mean [95% interval] of the paired
+    difference over its trials that have a ``versus`` trial of the same scene, index and seed, taken
+    from the same point if it was run there, else from ``reference`` (another folder's trials)."""
     groups: dict[tuple[str, str, str | None], list[StoredRun]] = {}
     params_of: dict[str, Mapping[str, Any]] = {}
     for r in runs:
         k = _point_key(r.params)
         params_of[k] = r.params
         groups.setdefault((k, r.policy, family_of(r.scene) if by_family else None), []).append(r)
+    here, there = _reference_trials(runs, reference, versus) if versus is not None else ({}, {})
     out = []
     for (k, policy, fam), rs in sorted(groups.items(), key=lambda g: (g[0][2] or "", g[0][1], g[0][0])):
         missing = [m for m in metrics if m not in rs[0].metrics]
@@ -141,7 +177,20 @@ def point_table(
         row: dict[str, Any] = {"params": dict(params_of[k]), "policy": policy, "family": fam, "trials": len(rs)}
         for m in metrics:
             row[m] = mean_ci95([r.metrics[m] for r in rs])
+        if versus is not None and policy != versus:
+            pairs = []
+            for r in rs:
+                ref = here.get((k, r.scene, r.trial, r.seed)) or there.get((r.scene, r.trial, r.seed))
+                if ref is not None:
+                    pairs.append((r, ref))
+            row["versus"], row["pairs"] = versus, len(pairs)
+            for m in metrics:
+                if pairs and m not in pairs[0][1].metrics:
+                    raise ValueError(f"the {versus} trials have no metric {m!r}")
+                row[f"{m} - {versus}"] = mean_ci95([a.metrics[m] - b.metrics[m] for a, b in pairs])
         out.append(row)
+    if versus is not None and not any(r.get("pairs") for r in out):
+        raise ValueError(f"no trial has a {versus} trial of the same scene, index and seed to pair with")
     return out
 
 
@@ -160,13 +209,18 @@ def _params_text(params: Mapping[str, Any]) -> str:
 
 
 def point_table_markdown(rows: Sequence[Mapping[str, Any]], metrics: Sequence[str] = TABLE_METRICS) -> str:
-    """:func:`point_table`'s rows as one markdown table (mean [95% interval])."""
+    """:func:`point_table`'s rows as one markdown table (mean [95% interval]; with a ``versus`` policy,
+    each metric's paired difference from it beside the metric, and the number of pairs)."""
     fam = any(r["family"] is not None for r in rows)
-    head = ["family"] * fam + ["point", "policy", "trials", *metrics]
+    versus = next((r["versus"] for r in rows if "versus" in r), None)
+    cols: list[str] = [c for m in metrics for c in ((m, f"{m} - {versus}") if versus else (m,))]
+    head = ["family"] * fam + ["point", "policy", "trials"] + ["pairs"] * (versus is not None) + cols
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [str(r["family"])] * fam + [_params_text(r["params"]), str(r["policy"]), str(r["trials"])]
-        cells += [_cell(r[m], 2) for m in metrics]
+        if versus is not None:
+            cells.append(str(r.get("pairs", "-")))
+        cells += [_cell(r[c], 2) if c in r else "-" for c in cols]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
