@@ -23,7 +23,7 @@ from wheelchair_assist.experiments.mechanism import (
 from wheelchair_assist.experiments.reproduce import ExperimentOptions, prepare_world
 from wheelchair_assist.experiments.store import ResultStore
 from wheelchair_assist.experiments.sweep import variant_name
-from wheelchair_assist.viz.mechanism import mechanism_series
+from wheelchair_assist.viz.mechanism import mechanism_series, versus_series
 
 METRICS = ("exertion", "exertion_per_s", "mean_alpha_omega")
 
@@ -212,3 +212,25 @@ def test_sweep_table_versus_a_reference_folder(tmp_path: Path, capsys: pytest.Ca
     assert "| 51.00 [" in printed and "| 11.00 [" in printed  # uniform: 50 + mean(i) = 51; 51 - 40 = 11
     assert main([*cmd, "--reference", str(tmp_path / "arms")]) == 2
     assert "--reference needs --versus" in capsys.readouterr().err
+    # The figure: every paired row, and an error without a policy to pair with.
+    png = tmp_path / "versus.png"
+    assert main([*cmd, "--versus", "none", "--reference", str(tmp_path / "arms"), "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main([*cmd, "--plot", str(png)]) == 2
+    assert "--plot needs --versus" in capsys.readouterr().err
+
+
+def test_the_versus_figure_has_one_line_per_paired_row() -> None:
+    a = {"planner.risk_max": 0.2}
+    runs = [
+        StoredRun(a, "proposed", "crowd-s1-000", 0, {"exertion": 4.0}, seed=7),
+        StoredRun(a, "proposed", "turn-s1-000", 0, {"exertion": 2.0}, seed=8),
+        StoredRun(a, "none", "crowd-s1-000", 0, {"exertion": 1.0}, seed=7),
+        StoredRun(a, "none", "turn-s1-000", 0, {"exertion": 3.0}, seed=8),
+    ]
+    rows = point_table(runs, ("exertion",), by_family=True, versus="none")
+    series = versus_series(rows, "exertion")
+    assert series == [
+        ("crowd: risk_max 0.2", "proposed", 3.0, 3.0, 3.0),
+        ("turn: risk_max 0.2", "proposed", -1.0, -1.0, -1.0),
+    ]

@@ -555,13 +555,21 @@ def _cmd_sweep_table(args: argparse.Namespace) -> int:
             stored_runs(args.folder), metrics, by_family=args.by_family, versus=args.versus, reference=reference
         )
         text = point_table_markdown(rows, metrics)
-    except ValueError as exc:
+        figures = []
+        if args.plot is not None:
+            if args.versus is None:
+                raise ValueError("--plot needs --versus POLICY (it draws the paired differences)")
+            from .viz.mechanism import plot_versus
+
+            figures.append(plot_versus(rows, metrics, args.plot))
+    except (ValueError, ImportError) as exc:
         return _one_line_error(exc)
     print(text, end="")
-    if args.out is None:
+    if args.out is None and not figures:
         return 0
-    args.out.write_text(text, encoding="utf-8")
-    return _print_outcome([], [args.out])
+    if args.out is not None:
+        args.out.write_text(text, encoding="utf-8")
+    return _print_outcome([], [*([args.out] if args.out is not None else []), *figures])
 
 
 def _add_mechanism_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -597,6 +605,9 @@ def _add_mechanism_commands(sub: argparse._SubParsersAction[argparse.ArgumentPar
         "examples/sweep_arms.yaml)",
     )
     p.add_argument("--out", type=Path, default=None, metavar="MD", help="also write the table there")
+    p.add_argument(
+        "--plot", type=Path, default=None, metavar="PNG", help="with --versus: the paired differences as a figure"
+    )
     p.set_defaults(handler=_cmd_sweep_table)
 
 

@@ -91,4 +91,60 @@ def plot_mechanism(
     return save(fig, path)
 
 
-__all__ = ["MechanismAxes", "mechanism_series", "plot_mechanism"]
+def versus_series(rows: Sequence[Mapping[str, Any]], metric: str) -> list[tuple[str, str, float, float, float]]:
+    """``(row label, policy, mean, lo, hi)`` of ``metric``'s paired difference from the ``versus``
+    policy for every row of :func:`~wheelchair_assist.experiments.mechanism.point_table` that has one
+    (the label: the family, if any, and the point's parameters), in the rows' order."""
+    out = []
+    for r in rows:
+        versus = r.get("versus")
+        if versus is None:
+            continue
+        d = r[f"{metric} - {versus}"]
+        if d["mean"] is None:
+            continue
+        lo, hi = d["ci95"]
+        lo, hi = (d["mean"], d["mean"]) if lo is None or hi is None else (lo, hi)
+        point = ", ".join(f"{k.rpartition('.')[2]} {v}" for k, v in sorted(r["params"].items())) or "defaults"
+        label = f"{r['family']}: {point}" if r.get("family") is not None else point
+        out.append((label, str(r["policy"]), float(d["mean"]), float(lo), float(hi)))
+    return out
+
+
+def plot_versus(rows: Sequence[Mapping[str, Any]], metrics: Sequence[str], path: str | Path) -> Path:
+    """Each row's paired difference from the ``versus`` policy (mean and 95% interval over the same
+    trials), one panel per metric, one line per point (and family), one colour per policy: where the
+    interval crosses 0 the sweep cannot tell the point from the reference."""
+    plt = pyplot()
+    series = {m: versus_series(rows, m) for m in metrics}
+    labels = list(dict.fromkeys(q[0] for s in series.values() for q in s))
+    if not labels:
+        raise ValueError("no row has a paired difference to plot (give --versus POLICY)")
+    policies = list(dict.fromkeys(q[1] for s in series.values() for q in s))
+    colours = {p: f"C{i}" for i, p in enumerate(policies)}
+    versus = next(str(r["versus"]) for r in rows if r.get("versus") is not None)
+    height = 1.2 + 0.28 * len(labels) * max(1, len(policies)) ** 0.5
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics) + 2.8, height), squeeze=False, sharey=True)
+    step = 0.6 / max(1, len(policies))
+    for c, m in enumerate(metrics):
+        ax = axes[0][c]
+        ax.axvline(0.0, color="k", lw=0.8)
+        for label, policy, mean, lo, hi in series[m]:
+            y = labels.index(label) + (policies.index(policy) - (len(policies) - 1) / 2) * step
+            ax.plot([lo, hi], [y, y], color=colours[policy], lw=2)
+            ax.plot([mean], [y], "o", color=colours[policy], label=policy)
+        ax.set_title(f"{m} - {versus}", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_yticks(range(len(labels)))
+    axes[0][0].set_yticklabels(labels, fontsize=7)
+    axes[0][0].invert_yaxis()
+    handles, names = axes[0][0].get_legend_handles_labels()
+    seen = dict(zip(names, handles, strict=True))
+    if len(seen) > 1:
+        axes[0][-1].legend(seen.values(), seen.keys(), fontsize=8)
+    fig.suptitle(f"paired differences from {versus} over the same scenes and seeds (mean, 95% interval)", fontsize=10)
+    fig.tight_layout()
+    return save(fig, path)
+
+
+__all__ = ["MechanismAxes", "mechanism_series", "plot_mechanism", "plot_versus", "versus_series"]
