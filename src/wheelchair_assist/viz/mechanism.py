@@ -123,11 +123,13 @@ def plot_versus(rows: Sequence[Mapping[str, Any]], metrics: Sequence[str], path:
     policies = list(dict.fromkeys(q[1] for s in series.values() for q in s))
     colours = {p: f"C{i}" for i, p in enumerate(policies)}
     versus = next(str(r["versus"]) for r in rows if r.get("versus") is not None)
-    height = 1.2 + 0.28 * len(labels) * max(1, len(policies)) ** 0.5
-    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics) + 2.8, height), squeeze=False, sharey=True)
+    ncols = min(3, len(metrics))
+    nrows = -(-len(metrics) // ncols)
+    height = 1.0 + 0.26 * len(labels) * max(1, len(policies)) ** 0.5
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.4 * ncols + 2.8, height * nrows), squeeze=False, sharey=True)
     step = 0.6 / max(1, len(policies))
     for c, m in enumerate(metrics):
-        ax = axes[0][c]
+        ax = axes[c // ncols][c % ncols]
         ax.axvline(0.0, color="k", lw=0.8)
         for label, policy, mean, lo, hi in series[m]:
             y = labels.index(label) + (policies.index(policy) - (len(policies) - 1) / 2) * step
@@ -135,13 +137,16 @@ def plot_versus(rows: Sequence[Mapping[str, Any]], metrics: Sequence[str], path:
             ax.plot([mean], [y], "o", color=colours[policy], label=policy)
         ax.set_title(f"{m} - {versus}", fontsize=9)
         ax.grid(alpha=0.3)
-    axes[0][0].set_yticks(range(len(labels)))
-    axes[0][0].set_yticklabels(labels, fontsize=7)
+    for c in range(len(metrics), nrows * ncols):
+        axes[c // ncols][c % ncols].set_visible(False)
+    for row in axes:
+        row[0].set_yticks(range(len(labels)))
+        row[0].set_yticklabels(labels, fontsize=7)
     axes[0][0].invert_yaxis()
     handles, names = axes[0][0].get_legend_handles_labels()
     seen = dict(zip(names, handles, strict=True))
     if len(seen) > 1:
-        axes[0][-1].legend(seen.values(), seen.keys(), fontsize=8)
+        axes[0][ncols - 1].legend(seen.values(), seen.keys(), fontsize=8)
     fig.suptitle(f"paired differences from {versus} over the same scenes and seeds (mean, 95% interval)", fontsize=10)
     fig.tight_layout()
     return save(fig, path)
