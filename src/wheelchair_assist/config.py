@@ -622,7 +622,7 @@ class SafetyConfig:
     blind_crawl_speed: float = 0.1
     stop_margin: float = 0.1
     clearance: float = 0.03
-    align_after: float | None = 1.0
+    align_after: float | None = 0.5
     guard_people: GuardPeople = "bodies"
 
     def __post_init__(self) -> None:
