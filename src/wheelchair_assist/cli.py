@@ -547,29 +547,27 @@ def _cmd_sweep_table(args: argparse.Namespace) -> int:
     from .experiments.mechanism import TABLE_METRICS, point_table, point_table_markdown, stored_runs
 
     metrics = _csv(args.metrics) if args.metrics else TABLE_METRICS
-    if args.reference is not None and args.versus is None:
-        return _one_line_error(ValueError("--reference needs --versus POLICY (the policy to pair with)"))
+    for flag, given in (("--reference", args.reference), ("--plot", args.plot)):
+        if given is not None and args.versus is None:
+            return _one_line_error(ValueError(f"{flag} needs --versus POLICY (the policy to pair with)"))
     try:
         reference = stored_runs(args.reference) if args.reference is not None else []
         rows = point_table(
             stored_runs(args.folder), metrics, by_family=args.by_family, versus=args.versus, reference=reference
         )
         text = point_table_markdown(rows, metrics)
-        figures = []
+        written = []
         if args.plot is not None:
-            if args.versus is None:
-                raise ValueError("--plot needs --versus POLICY (it draws the paired differences)")
             from .viz.mechanism import plot_versus
 
-            figures.append(plot_versus(rows, metrics, args.plot))
+            written.append(plot_versus(rows, metrics, args.plot))
     except (ValueError, ImportError) as exc:
         return _one_line_error(exc)
     print(text, end="")
-    if args.out is None and not figures:
-        return 0
     if args.out is not None:
         args.out.write_text(text, encoding="utf-8")
-    return _print_outcome([], [*([args.out] if args.out is not None else []), *figures])
+        written.insert(0, args.out)
+    return _print_outcome([], written) if written else 0
 
 
 def _add_mechanism_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
